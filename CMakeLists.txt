@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(slv LANGUAGES CXX VERSION 0.1.0)
+
+# Options. Release with -O3 is the default build; -march=native is on for local
+# builds and switched off for portable binaries such as the container image.
+option(SLV_NATIVE "Compile with -march=native" ON)
+option(SLV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SLV_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(SLV_BENCH "Build the Google Benchmark binaries" ON)
+option(SLV_TESTS "Build the tests" ON)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+add_compile_options(-Wall -Wextra)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wmaybe-uninitialized positives inside its own
+  # avx512fintrin.h when it inlines Eigen's AVX-512 packet code.
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
+if(SLV_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(SLV_SANITIZE OR SLV_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+add_subdirectory(model)
+
+if(SLV_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

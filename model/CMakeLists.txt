@@ -1,0 +1,18 @@
+# slv_model: tensors and autodiff, optimisers, model I/O (no HTTP, no MuJoCo).
+add_library(slv_model
+  autodiff/tensor.cpp
+  autodiff/tape.cpp
+  autodiff/ops_elementwise.cpp
+  autodiff/ops_shape.cpp
+  autodiff/ops_linear.cpp
+  autodiff/ops_norm.cpp
+  autodiff/ops_conv.cpp
+  autodiff/ops_spatial.cpp
+  autodiff/ops_lstm.cpp
+  autodiff/ops_attention.cpp
+  autodiff/ops_wkv.cpp
+  autodiff/ops_loss.cpp
+  io/safetensors.cpp
+)
+target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
