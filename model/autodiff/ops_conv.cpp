@@ -61,16 +61,20 @@ void col2im_add(const RowMatrix& cols, const ConvGeometry& g, float* image) {
   }
 }
 
-// Runs body(image, thread_accumulator) for every image of the batch in
-// parallel; each thread sums its weight gradient into its own accumulator,
-// and the accumulators are reduced into `total` afterwards (when given).
+// Runs body(image, weight_gradient_part, scratch) for every image of the
+// batch in parallel. Each thread owns a scratch column buffer, reused from
+// image to image so that the large allocation happens once per thread, and
+// (when `total` is given) its own weight-gradient accumulator, reduced into
+// `total` at the end.
 template <typename Body>
 void for_each_image(Index batch, Index acc_rows, Index acc_cols, RowMatrix* total, Body body) {
   const int threads = static_cast<int>(std::min<Index>(num_threads(), std::max<Index>(batch, 1)));
   std::vector<RowMatrix> partial(total ? threads : 0, RowMatrix::Zero(acc_rows, acc_cols));
+  std::vector<RowMatrix> scratch(threads);
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (Index b = 0; b < batch; ++b) {
-    body(b, total ? &partial[omp_get_thread_num()] : nullptr);
+    const int thread = omp_get_thread_num();
+    body(b, total ? &partial[thread] : nullptr, scratch[thread]);
   }
   if (total) {
     for (const RowMatrix& p : partial) *total += p;
@@ -109,8 +113,7 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
   Tensor y({g.batch, cout, g.out_height, g.out_width});
   const ConstMatrixView wm = weight.value().matrix(cout, g.col_rows());
   const Index out_image = cout * g.col_cols();
-  for_each_image(g.batch, 0, 0, nullptr, [&](Index b, RowMatrix*) {
-    RowMatrix cols;
+  for_each_image(g.batch, 0, 0, nullptr, [&](Index b, RowMatrix*, RowMatrix& cols) {
     im2col(x.value().ptr() + b * g.image_size(), g, cols);
     MatrixView yb(y.ptr() + b * out_image, cout, g.col_cols());
     yb.noalias() = wm * cols;
@@ -126,9 +129,8 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
       RowMatrix gw = RowMatrix::Zero(cout, g.col_rows());
       const bool need_w = weight.requires_grad(), need_x = x.requires_grad();
       float* gx = need_x ? x.grad().ptr() : nullptr;
-      for_each_image(g.batch, cout, g.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part) {
+      for_each_image(g.batch, cout, g.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part, RowMatrix& cols) {
         const ConstMatrixView gyb(gy.ptr() + b * out_image, cout, g.col_cols());
-        RowMatrix cols;
         if (gw_part) {
           im2col(x.value().ptr() + b * g.image_size(), g, cols);
           gw_part->noalias() += gyb * cols.transpose();
@@ -156,9 +158,8 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
   const Index in_image = cin * g.col_cols();
   Tensor y({g.batch, cout, g.height, g.width});
   const ConstMatrixView wm = weight.value().matrix(cin, g.col_rows());
-  for_each_image(g.batch, 0, 0, nullptr, [&](Index b, RowMatrix*) {
+  for_each_image(g.batch, 0, 0, nullptr, [&](Index b, RowMatrix*, RowMatrix& cols) {
     const ConstMatrixView xb(x.value().ptr() + b * in_image, cin, g.col_cols());
-    RowMatrix cols;
     cols.noalias() = wm.transpose() * xb;
     float* yb = y.ptr() + b * g.image_size();
     col2im_add(cols, g, yb);
@@ -176,8 +177,7 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
       RowMatrix gw = RowMatrix::Zero(cin, g.col_rows());
       const bool need_w = weight.requires_grad();
       float* gx = x.requires_grad() ? x.grad().ptr() : nullptr;
-      for_each_image(g.batch, cin, g.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part) {
-        RowMatrix cols;
+      for_each_image(g.batch, cin, g.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part, RowMatrix& cols) {
         im2col(gy.ptr() + b * g.image_size(), g, cols);
         if (gw_part) {
           const ConstMatrixView xb(x.value().ptr() + b * in_image, cin, g.col_cols());
