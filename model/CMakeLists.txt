@@ -12,6 +12,7 @@ add_library(slv_model
   autodiff/ops_attention.cpp
   autodiff/ops_wkv.cpp
   autodiff/ops_loss.cpp
+  optim/radam.cpp
   io/safetensors.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
