@@ -62,7 +62,8 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias);
 
 // ---- Attention points (ops_spatial.cpp) -----------------------------------
 // x [B, C, H, W] -> points [B, C, 2]: p = softmax over H*W of x / temperature,
-// point = (sum p * col/(W-1), sum p * row/(H-1)), i.e. (x, y) in [0, 1] (SARNN).
+// point = (sum p * col/(W-1), sum p * row/(H-1)), i.e. (x, y) in [0, 1] (SARNN);
+// a map one pixel wide or high has that coordinate 0.
 Var spatial_softmax(const Var& x, float temperature);
 // points [B, C, 2] -> [B, C, H, W]:
 // exp(-((col/(W-1) - px)^2 + (row/(H-1) - py)^2) / heatmap_size) (SARNN's
@@ -74,6 +75,7 @@ Var gaussian_heatmap(const Var& points, Index height, Index width, float heatmap
 //   gates = LN(W_ih x; ih) + LN(W_hh h; hh) + bias     (each LN over all 4H)
 //   c' = sigmoid(f) * c + sigmoid(i) * tanh(g)
 //   h' = sigmoid(o) * tanh(LN(c'; cell))
+// All three layer norms use eps = 1e-5.
 struct LstmWeights {
   Var w_ih;                   // [4H, In]
   Var w_hh;                   // [4H, H]
@@ -118,10 +120,12 @@ constexpr float kWkvEmptyLogScale = -1e30f;  // pp of the empty state
 
 // ---- Losses (ops_loss.cpp) ------------------------------------------------
 // Mean of (pred - target)^2; with a mask (pred's shape, weights >= 0) the sum
-// of mask * (pred - target)^2 divided by the sum of the mask. Shape [].
+// of mask * (pred - target)^2 divided by the sum of the mask (0 when the mask
+// is all zero). Shape [].
 Var mse(const Var& pred, const Var& target, const Tensor* mask = nullptr);
 // logits [..., V]; targets one id per row, an id < 0 marks padding. Mean over
-// the non-padding rows of -log softmax(logits)[target]. Shape [].
+// the non-padding rows of -log softmax(logits)[target]; 0 when every row is
+// padding. Shape [].
 Var cross_entropy(const Var& logits, const std::vector<int>& targets);
 
 }  // namespace slv::ops

@@ -12,51 +12,42 @@ using detail::record_backward;
 using detail::should_record;
 
 namespace {
-// Row-wise max-shifted log-sum-exp, the stable core of both softmaxes.
-Eigen::ArrayXf row_logsumexp(const ConstMatrixView& x) {
-  const Eigen::ArrayXf row_max = x.rowwise().maxCoeff().array();
-  const RowMatrix shifted = x.colwise() - row_max.matrix();
-  return row_max + shifted.array().exp().rowwise().sum().log();
+// softmax and log_softmax share the stable forward x - logsumexp(x) per row.
+Var row_softmax(const Var& x, bool log_space) {
+  const Index d = x.value().dim(-1), rows = x.value().numel() / d;
+  const ConstMatrixView xm = x.value().matrix(rows, d);
+  const Eigen::ArrayXf row_max = xm.rowwise().maxCoeff().array();
+  const RowMatrix shifted = xm.colwise() - row_max.matrix();
+  const Eigen::ArrayXf log_total = shifted.array().exp().rowwise().sum().log();
+  Tensor y(x.shape());
+  y.matrix(rows, d) = shifted.colwise() - log_total.matrix();
+  if (!log_space) y.data = y.data.exp();
+  const bool rec = should_record({&x});
+  Var out = make_output(std::move(y), rec);
+  if (rec) {
+    record_backward([x, out, rows, d, log_space] {
+      if (!out.has_grad()) return;
+      const auto g = std::as_const(out.grad()).matrix(rows, d).array();
+      const RowMatrix p = log_space ? RowMatrix(out.value().matrix(rows, d).array().exp().matrix())
+                                    : RowMatrix(out.value().matrix(rows, d));
+      auto gx = x.grad().matrix(rows, d).array();
+      if (log_space) {
+        // d log p_i / d x_j = delta_ij - p_j
+        const Eigen::ArrayXf total = g.rowwise().sum();
+        gx += g - p.array().colwise() * total;
+      } else {
+        // d p_i / d x_j = p_i (delta_ij - p_j)
+        const Eigen::ArrayXf dot = (g * p.array()).rowwise().sum();
+        gx += p.array() * (g.colwise() - dot);
+      }
+    });
+  }
+  return out;
 }
 }  // namespace
 
-Var softmax(const Var& x) {
-  const Index d = x.value().dim(-1), rows = x.value().numel() / d;
-  Tensor y(x.shape());
-  const ConstMatrixView xm = x.value().matrix(rows, d);
-  y.matrix(rows, d) = (xm.colwise() - row_logsumexp(xm).matrix()).array().exp().matrix();
-  const bool rec = should_record({&x});
-  Var out = make_output(std::move(y), rec);
-  if (rec) {
-    record_backward([x, out, rows, d] {
-      if (!out.has_grad()) return;
-      const auto g = std::as_const(out.grad()).matrix(rows, d).array();
-      const auto p = out.value().matrix(rows, d).array();
-      const Eigen::ArrayXf dot = (g * p).rowwise().sum();
-      x.grad().matrix(rows, d).array() += p * (g.colwise() - dot);
-    });
-  }
-  return out;
-}
-
-Var log_softmax(const Var& x) {
-  const Index d = x.value().dim(-1), rows = x.value().numel() / d;
-  Tensor y(x.shape());
-  const ConstMatrixView xm = x.value().matrix(rows, d);
-  y.matrix(rows, d) = xm.colwise() - row_logsumexp(xm).matrix();
-  const bool rec = should_record({&x});
-  Var out = make_output(std::move(y), rec);
-  if (rec) {
-    record_backward([x, out, rows, d] {
-      if (!out.has_grad()) return;
-      const auto g = std::as_const(out.grad()).matrix(rows, d).array();
-      const auto p = out.value().matrix(rows, d).array().exp();
-      const Eigen::ArrayXf total = g.rowwise().sum();
-      x.grad().matrix(rows, d).array() += g - p.colwise() * total;
-    });
-  }
-  return out;
-}
+Var softmax(const Var& x) { return row_softmax(x, false); }
+Var log_softmax(const Var& x) { return row_softmax(x, true); }
 
 Var layer_norm(const Var& x, const Var& gamma, const Var& beta, float eps) {
   const Index d = x.value().dim(-1), rows = x.value().numel() / d;

@@ -1,0 +1,34 @@
+include(GoogleTest)
+
+# One test binary per area; each is registered with CTest test by test.
+function(slv_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE slv_model GTest::gtest GTest::gmock GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+slv_add_test(test_autodiff
+  autodiff/test_tape.cpp
+  autodiff/reference_ops.cpp
+  autodiff/gradcheck.cpp
+  autodiff/test_gradcheck.cpp
+  autodiff/test_ops_elementwise.cpp
+  autodiff/test_ops_shape.cpp
+  autodiff/test_ops_linear.cpp
+  autodiff/test_ops_norm.cpp
+  autodiff/test_ops_conv.cpp
+  autodiff/test_ops_spatial.cpp
+  autodiff/test_ops_lstm.cpp
+  autodiff/test_ops_attention.cpp
+  autodiff/test_ops_wkv.cpp
+  autodiff/test_ops_loss.cpp
+  autodiff/test_composed.cpp
+)
+
+slv_add_test(test_safetensors io/test_safetensors.cpp)
+slv_add_test(test_radam optim/test_radam.cpp)
+
+if(SLV_FUZZ)
+  add_subdirectory(fuzz)
+endif()
