@@ -4,8 +4,7 @@
 // convolution itself (2 * MACs per pass); forward+backward counts the passes
 // that training runs: the weight gradient always, the input gradient except
 // for the first layer, whose input is the camera image. A plain Eigen GEMM in
-// the same run is the yardstick. Threads: --threads=N style arguments are not
-// needed; each case is registered for 1 thread and for 2.
+// the same run is the yardstick. Each case runs on 1 thread and on 2.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -130,4 +129,11 @@ BENCHMARK(BM_Conv<true>)->Name("BM_ConvTranspose2d")->Apply(conv_args);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  slv::retain_freed_memory();  // as the training and serving programs do
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,5 +1,6 @@
 #include "autodiff/tape.h"
 
+#include <malloc.h>
 #include <omp.h>
 
 #include <stdexcept>
@@ -55,5 +56,11 @@ void set_num_threads(int threads) {
 }
 
 int num_threads() { return Eigen::nbThreads(); }
+
+void retain_freed_memory() {
+  constexpr int kBytes = 512 << 20;
+  mallopt(M_MMAP_THRESHOLD, kBytes);      // serve large blocks from the heap ...
+  mallopt(M_TRIM_THRESHOLD, 2 * kBytes);  // ... and do not shrink it after every free
+}
 
 }  // namespace slv
