@@ -29,6 +29,3 @@ slv_add_test(test_autodiff
 slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 
-if(SLV_FUZZ)
-  add_subdirectory(fuzz)
-endif()
