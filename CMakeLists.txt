@@ -19,10 +19,11 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 add_compile_options(-Wall -Wextra)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # GCC 12 reports false -Wmaybe-uninitialized positives inside its own
-  # avx512fintrin.h when it inlines Eigen's AVX-512 packet code.
-  add_compile_options(-Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12's avx512fintrin.h initialises registers as `__m512 __Y = __Y;`, which
+  # it then reports as (maybe-)uninitialised wherever Eigen's AVX-512 packet
+  # code is inlined (GCC bug 105593, fixed in GCC 13).
+  add_compile_options(-Wno-maybe-uninitialized -Wno-uninitialized)
 endif()
 if(SLV_NATIVE)
   add_compile_options(-march=native)
