@@ -14,6 +14,9 @@ add_library(slv_model
   autodiff/ops_loss.cpp
   optim/radam.cpp
   io/safetensors.cpp
+  nn/parameters.cpp
+  rwkv/rwkv.cpp
+  rwkv/checkpoint.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

@@ -14,19 +14,22 @@ struct LayerNormCache {
 };
 
 // y = x_hat * gamma + beta, x_hat = (x - mean) * rstd, over each row of x.
-inline void layer_norm_forward(const RowMatrix& x, const Eigen::ArrayXf& gamma, const Eigen::ArrayXf& beta,
-                               float eps, RowMatrix& y, LayerNormCache& cache) {
+inline void layer_norm_forward(const RowMatrix& x, const Eigen::ArrayXf& gamma,
+                               const Eigen::ArrayXf& beta, float eps, RowMatrix& y,
+                               LayerNormCache& cache) {
   const Index d = x.cols();
   const Eigen::ArrayXf mean = x.rowwise().mean().array();
   cache.x_hat = x.colwise() - mean.matrix();
-  cache.rstd = ((cache.x_hat.array().square().rowwise().sum() / static_cast<float>(d)) + eps).rsqrt();
+  cache.rstd =
+      ((cache.x_hat.array().square().rowwise().sum() / static_cast<float>(d)) + eps).rsqrt();
   cache.x_hat.array().colwise() *= cache.rstd;
   y = ((cache.x_hat.array().rowwise() * gamma.transpose()).rowwise() + beta.transpose()).matrix();
 }
 
 // Accumulates gx (when given), ggamma and gbeta (when given) from gy.
-inline void layer_norm_backward(const RowMatrix& gy, const Eigen::ArrayXf& gamma, const LayerNormCache& cache,
-                                RowMatrix* gx, Eigen::ArrayXf* ggamma, Eigen::ArrayXf* gbeta) {
+inline void layer_norm_backward(const RowMatrix& gy, const Eigen::ArrayXf& gamma,
+                                const LayerNormCache& cache, RowMatrix* gx, Eigen::ArrayXf* ggamma,
+                                Eigen::ArrayXf* gbeta) {
   if (ggamma) *ggamma += (gy.array() * cache.x_hat.array()).colwise().sum().transpose();
   if (gbeta) *gbeta += gy.array().colwise().sum().transpose();
   if (!gx) return;

@@ -20,9 +20,13 @@ inline bool should_record(std::initializer_list<const Var*> inputs) {
 }
 
 // The op's output node; it requires a gradient exactly when the op records.
-inline Var make_output(Tensor value, bool record) { return Var(std::move(value), record); }
+inline Var make_output(Tensor value, bool record) {
+  return Var(std::move(value), record);
+}
 
-inline void record_backward(Tape::Backward backward) { active_tape()->record(std::move(backward)); }
+inline void record_backward(Tape::Backward backward) {
+  active_tape()->record(std::move(backward));
+}
 
 [[noreturn]] inline void shape_error(const std::string& op, const std::string& what) {
   throw std::invalid_argument(op + ": " + what);
@@ -36,7 +40,8 @@ inline void expect_rank(const std::string& op, const Var& v, int rank, const cha
   }
 }
 
-inline void expect_shape(const std::string& op, const Var& v, const Shape& shape, const char* name) {
+inline void expect_shape(const std::string& op, const Var& v, const Shape& shape,
+                         const char* name) {
   if (!v.defined()) shape_error(op, std::string(name) + " is undefined");
   if (v.shape() != shape) {
     shape_error(op, std::string(name) + " must have shape " + to_string(shape) + ", got " +

@@ -46,6 +46,8 @@ Var slice(const Var& x, int axis, Index start, Index length);
 Var matmul(const Var& a, const Var& b);
 // x [..., in] * weight[out, in]^T + bias[out] -> [..., out] (PyTorch layout).
 Var linear(const Var& x, const Var& weight, const Var& bias);
+// Rows of table [V, C] picked by ids -> [ids.size(), C]; ids must lie in [0, V).
+Var embedding(const Var& table, const std::vector<int>& ids);
 
 // ---- Softmax and normalisation over the last axis (ops_norm.cpp) ----------
 Var softmax(const Var& x);
@@ -77,11 +79,11 @@ Var gaussian_heatmap(const Var& points, Index height, Index width, float heatmap
 //   h' = sigmoid(o) * tanh(LN(c'; cell))
 // All three layer norms use eps = 1e-5.
 struct LstmWeights {
-  Var w_ih;                   // [4H, In]
-  Var w_hh;                   // [4H, H]
-  Var bias;                   // [4H]
-  Var ln_ih_gamma, ln_ih_beta;  // [4H]
-  Var ln_hh_gamma, ln_hh_beta;  // [4H]
+  Var w_ih;                         // [4H, In]
+  Var w_hh;                         // [4H, H]
+  Var bias;                         // [4H]
+  Var ln_ih_gamma, ln_ih_beta;      // [4H]
+  Var ln_hh_gamma, ln_hh_beta;      // [4H]
   Var ln_cell_gamma, ln_cell_beta;  // [H]
 };
 struct LstmState {

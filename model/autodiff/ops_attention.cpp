@@ -52,7 +52,8 @@ Var self_attention(const Var& x, const AttentionWeights& w, Tensor* probabilitie
       p.array().colwise() /= p.rowwise().sum().array();
       cache->heads.block(b * steps, hd * dh, steps, dh).noalias() = p * v;
       if (probabilities) {
-        probabilities->matrix(batch * heads * steps, steps).middleRows((b * heads + hd) * steps, steps) = p;
+        probabilities->matrix(batch * heads * steps, steps)
+            .middleRows((b * heads + hd) * steps, steps) = p;
       }
     }
   }
@@ -67,7 +68,8 @@ Var self_attention(const Var& x, const AttentionWeights& w, Tensor* probabilitie
     record_backward([x, w, out, cache, batch, steps, d, heads, dh, rows, scale] {
       if (!out.has_grad()) return;
       const ConstMatrixView gy = std::as_const(out.grad()).matrix(rows, d);
-      if (w.w_out.requires_grad()) w.w_out.grad().matrix(d, d).noalias() += gy.transpose() * cache->heads;
+      if (w.w_out.requires_grad())
+        w.w_out.grad().matrix(d, d).noalias() += gy.transpose() * cache->heads;
       if (w.b_out.requires_grad()) w.b_out.grad().data += gy.colwise().sum().transpose().array();
       const bool need_qkv = x.requires_grad() || w.w_qkv.requires_grad() || w.b_qkv.requires_grad();
       if (!need_qkv) return;
@@ -89,7 +91,8 @@ Var self_attention(const Var& x, const AttentionWeights& w, Tensor* probabilitie
           g_qkv.block(b * steps, 2 * d + hd * dh, steps, dh).noalias() = p.transpose() * g_out;
         }
       }
-      if (x.requires_grad()) x.grad().matrix(rows, d).noalias() += g_qkv * w.w_qkv.value().matrix(3 * d, d);
+      if (x.requires_grad())
+        x.grad().matrix(rows, d).noalias() += g_qkv * w.w_qkv.value().matrix(3 * d, d);
       if (w.w_qkv.requires_grad()) {
         w.w_qkv.grad().matrix(3 * d, d).noalias() += g_qkv.transpose() * x.value().matrix(rows, d);
       }

@@ -108,7 +108,11 @@ struct Scratch {
 class ScatterConv {
  public:
   ScatterConv(const Tensor& weight, Index src_height, Index src_width)
-      : a_(weight.shape[0]), b_(weight.shape[1]), k_(weight.shape[2]), h_(src_height), w_(src_width),
+      : a_(weight.shape[0]),
+        b_(weight.shape[1]),
+        k_(weight.shape[2]),
+        h_(src_height),
+        w_(src_width),
         use_col2im_(a_ > b_) {
     if (use_col2im_) {
       transposed_ = weight.matrix(a_, b_ * k_ * k_).transpose();
@@ -156,17 +160,22 @@ void for_each_image(Index batch, Index acc_rows, Index acc_cols, RowMatrix* tota
 Eigen::ArrayXf channel_sums(const Tensor& t, Index batch, Index channels) {
   const Index pixels = t.numel() / (batch * channels);
   const Eigen::VectorXf per_plane = t.matrix(batch * channels, pixels).rowwise().sum();
-  return Eigen::Map<const RowMatrix>(per_plane.data(), batch, channels).colwise().sum().transpose().array();
+  return Eigen::Map<const RowMatrix>(per_plane.data(), batch, channels)
+      .colwise()
+      .sum()
+      .transpose()
+      .array();
 }
 
-void check_conv_inputs(const char* op, const Var& x, const Var& weight, const Var& bias, Index weight_in,
-                       Index out_channels) {
+void check_conv_inputs(const char* op, const Var& x, const Var& weight, const Var& bias,
+                       Index weight_in, Index out_channels) {
   detail::expect_rank(op, x, 4, "input");
   detail::expect_rank(op, weight, 4, "weight");
   const Shape& w = weight.shape();
   if (w[2] != w[3]) detail::shape_error(op, "kernel must be square, got " + to_string(w));
   if (x.shape()[1] != weight_in) {
-    detail::shape_error(op, "input " + to_string(x.shape()) + " does not match weight " + to_string(w));
+    detail::shape_error(op,
+                        "input " + to_string(x.shape()) + " does not match weight " + to_string(w));
   }
   if (bias.defined()) detail::expect_shape(op, bias, {out_channels}, "bias");
 }
@@ -179,7 +188,8 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
   const Index cout = ws[0], k = ws[2];
   check_conv_inputs("conv2d", x, weight, bias, ws[1], cout);
   const Shape& xs = x.shape();
-  if (xs[2] < k || xs[3] < k) detail::shape_error("conv2d", "input " + to_string(xs) + " smaller than kernel");
+  if (xs[2] < k || xs[3] < k)
+    detail::shape_error("conv2d", "input " + to_string(xs) + " smaller than kernel");
   const Window valid{xs[1], xs[2], xs[3], k, 0};
   const Index oh = valid.out_height(), ow = valid.out_width(), out_image = cout * oh * ow;
   Tensor y({xs[0], cout, oh, ow});
@@ -203,15 +213,16 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
       const std::optional<ScatterConv> scatter =
           need_x ? std::make_optional<ScatterConv>(weight.value(), oh, ow) : std::nullopt;
       float* gx = need_x ? x.grad().ptr() : nullptr;
-      for_each_image(batch, cout, valid.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part,
-                                                                                Scratch& s) {
-        const float* gyb = gy.ptr() + b * out_image;
-        if (gw_part) {
-          im2col(x.value().ptr() + b * valid.image_size(), valid, s.cols);
-          gw_part->noalias() += ConstMatrixView(gyb, cout, oh * ow) * s.cols.transpose();
-        }
-        if (gx) scatter->apply(gyb, gx + b * valid.image_size(), s);
-      });
+      for_each_image(batch, cout, valid.col_rows(), need_w ? &gw : nullptr,
+                     [&](Index b, RowMatrix* gw_part, Scratch& s) {
+                       const float* gyb = gy.ptr() + b * out_image;
+                       if (gw_part) {
+                         im2col(x.value().ptr() + b * valid.image_size(), valid, s.cols);
+                         gw_part->noalias() +=
+                             ConstMatrixView(gyb, cout, oh * ow) * s.cols.transpose();
+                       }
+                       if (gx) scatter->apply(gyb, gx + b * valid.image_size(), s);
+                     });
       if (need_w) weight.grad().matrix(cout, valid.col_rows()) += gw;
       if (bias.requires_grad()) bias.grad().data += channel_sums(gy, batch, cout);
     });
@@ -226,7 +237,8 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
   check_conv_inputs("conv_transpose2d", x, weight, bias, cin, cout);
   const Shape& xs = x.shape();
   // The forward scatters x through the kernel.
-  const Index oh = xs[2] + k - 1, ow = xs[3] + k - 1, out_image = cout * oh * ow, in_image = cin * xs[2] * xs[3];
+  const Index oh = xs[2] + k - 1, ow = xs[3] + k - 1, out_image = cout * oh * ow,
+              in_image = cin * xs[2] * xs[3];
   Tensor y({xs[0], cout, oh, ow});
   const ScatterConv scatter(weight.value(), xs[2], xs[3]);
   for_each_image(xs[0], 0, 0, nullptr, [&](Index b, RowMatrix*, Scratch& s) {
@@ -247,13 +259,16 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
       const bool need_w = weight.requires_grad();
       RowMatrix gw = RowMatrix::Zero(cin, valid.col_rows());
       float* gx = x.requires_grad() ? x.grad().ptr() : nullptr;
-      for_each_image(batch, cin, valid.col_rows(), need_w ? &gw : nullptr, [&](Index b, RowMatrix* gw_part,
-                                                                               Scratch& s) {
-        im2col(gy.ptr() + b * out_image, valid, s.cols);
-        if (gw_part) gw_part->noalias() += ConstMatrixView(x.value().ptr() + b * cin * pixels, cin, pixels) *
-                                           s.cols.transpose();
-        if (gx) MatrixView(gx + b * cin * pixels, cin, pixels).noalias() += wm * s.cols;
-      });
+      for_each_image(batch, cin, valid.col_rows(), need_w ? &gw : nullptr,
+                     [&](Index b, RowMatrix* gw_part, Scratch& s) {
+                       im2col(gy.ptr() + b * out_image, valid, s.cols);
+                       if (gw_part)
+                         gw_part->noalias() +=
+                             ConstMatrixView(x.value().ptr() + b * cin * pixels, cin, pixels) *
+                             s.cols.transpose();
+                       if (gx)
+                         MatrixView(gx + b * cin * pixels, cin, pixels).noalias() += wm * s.cols;
+                     });
       if (need_w) weight.grad().matrix(cin, valid.col_rows()) += gw;
       if (bias.requires_grad()) bias.grad().data += channel_sums(gy, batch, cout);
     });

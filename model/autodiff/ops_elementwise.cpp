@@ -38,7 +38,8 @@ Broadcast plan_broadcast(const Shape& a, const Shape& b, const char* op) {
   plan.out.resize(rank);
   for (size_t i = 0; i < rank; ++i) {
     if (pa[i] != pb[i] && pa[i] != 1 && pb[i] != 1) {
-      detail::shape_error(op, "shapes " + to_string(a) + " and " + to_string(b) + " do not broadcast");
+      detail::shape_error(op,
+                          "shapes " + to_string(a) + " and " + to_string(b) + " do not broadcast");
     }
     plan.out[i] = pa[i] == 1 ? pb[i] : pa[i];
   }
@@ -84,8 +85,8 @@ Broadcast plan_broadcast(const Shape& a, const Shape& b, const char* op) {
 Eigen::ArrayXf expand(const Broadcast& p, const Tensor& x, bool is_a) {
   const Index n = numel(p.out);
   if (p.kind == Broadcast::Kind::Same) return x.data;
-  const bool tiled = (p.kind == Broadcast::Kind::SuffixB && !is_a) ||
-                     (p.kind == Broadcast::Kind::SuffixA && is_a);
+  const bool tiled =
+      (p.kind == Broadcast::Kind::SuffixB && !is_a) || (p.kind == Broadcast::Kind::SuffixA && is_a);
   if (p.kind != Broadcast::Kind::General) {
     if (!tiled) return x.data;
     return x.data.replicate(n / std::max<Index>(x.numel(), 1), 1);
@@ -98,8 +99,8 @@ Eigen::ArrayXf expand(const Broadcast& p, const Tensor& x, bool is_a) {
 
 // Sums a gradient of the output shape back onto operand `x`'s shape.
 void accumulate_reduced(const Broadcast& p, const Eigen::ArrayXf& g, Tensor& gx, bool is_a) {
-  const bool tiled = (p.kind == Broadcast::Kind::SuffixB && !is_a) ||
-                     (p.kind == Broadcast::Kind::SuffixA && is_a);
+  const bool tiled =
+      (p.kind == Broadcast::Kind::SuffixB && !is_a) || (p.kind == Broadcast::Kind::SuffixA && is_a);
   if (p.kind == Broadcast::Kind::Same || (p.kind != Broadcast::Kind::General && !tiled)) {
     gx.data += g;
     return;
@@ -107,7 +108,11 @@ void accumulate_reduced(const Broadcast& p, const Eigen::ArrayXf& g, Tensor& gx,
   if (p.kind != Broadcast::Kind::General) {
     const Index inner = gx.numel();
     if (inner == 0) return;
-    gx.data += Eigen::Map<const RowMatrix>(g.data(), g.size() / inner, inner).colwise().sum().transpose().array();
+    gx.data += Eigen::Map<const RowMatrix>(g.data(), g.size() / inner, inner)
+                   .colwise()
+                   .sum()
+                   .transpose()
+                   .array();
     return;
   }
   const std::vector<Index>& offsets = is_a ? p.offset_a : p.offset_b;
@@ -120,7 +125,7 @@ Var binary(const Var& a, const Var& b, BinaryKind kind, const char* name) {
   auto plan = std::make_shared<Broadcast>(plan_broadcast(a.shape(), b.shape(), name));
   Eigen::ArrayXf ea = expand(*plan, a.value(), true);
   Eigen::ArrayXf eb = expand(*plan, b.value(), false);
-  Eigen::ArrayXf y = kind == BinaryKind::Add ? Eigen::ArrayXf(ea + eb)
+  Eigen::ArrayXf y = kind == BinaryKind::Add   ? Eigen::ArrayXf(ea + eb)
                      : kind == BinaryKind::Sub ? Eigen::ArrayXf(ea - eb)
                                                : Eigen::ArrayXf(ea * eb);
   const bool rec = should_record({&a, &b});
@@ -167,9 +172,15 @@ Var unary(const Var& x, Forward forward, Derivative derivative) {
 
 }  // namespace
 
-Var add(const Var& a, const Var& b) { return binary(a, b, BinaryKind::Add, "add"); }
-Var sub(const Var& a, const Var& b) { return binary(a, b, BinaryKind::Sub, "sub"); }
-Var mul(const Var& a, const Var& b) { return binary(a, b, BinaryKind::Mul, "mul"); }
+Var add(const Var& a, const Var& b) {
+  return binary(a, b, BinaryKind::Add, "add");
+}
+Var sub(const Var& a, const Var& b) {
+  return binary(a, b, BinaryKind::Sub, "sub");
+}
+Var mul(const Var& a, const Var& b) {
+  return binary(a, b, BinaryKind::Mul, "mul");
+}
 
 Var scale(const Var& x, float factor) {
   return unary(
@@ -179,7 +190,9 @@ Var scale(const Var& x, float factor) {
       });
 }
 
-Var relu(const Var& x) { return leaky_relu(x, 0.0f); }
+Var relu(const Var& x) {
+  return leaky_relu(x, 0.0f);
+}
 
 Var leaky_relu(const Var& x, float slope) {
   return unary(
@@ -237,7 +250,9 @@ Var scaled_sum(const Var& x, float factor) {
 }
 }  // namespace
 
-Var sum(const Var& x) { return scaled_sum(x, 1.0f); }
+Var sum(const Var& x) {
+  return scaled_sum(x, 1.0f);
+}
 
 Var mean(const Var& x) {
   if (x.value().numel() == 0) detail::shape_error("mean", "input is empty");

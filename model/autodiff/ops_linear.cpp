@@ -15,7 +15,8 @@ Var matmul(const Var& a, const Var& b) {
   if (a.value().rank() < 2) detail::shape_error("matmul", "a must have rank >= 2");
   const Index k = b.shape()[0], n = b.shape()[1];
   if (a.value().dim(-1) != k) {
-    detail::shape_error("matmul", "inner dimensions differ: " + to_string(a.shape()) + " x " + to_string(b.shape()));
+    detail::shape_error("matmul", "inner dimensions differ: " + to_string(a.shape()) + " x " +
+                                      to_string(b.shape()));
   }
   const Index m = a.value().numel() / k;
   Shape out_shape = a.shape();
@@ -28,8 +29,10 @@ Var matmul(const Var& a, const Var& b) {
     record_backward([a, b, out, m, k, n] {
       if (!out.has_grad()) return;
       ConstMatrixView gy = std::as_const(out.grad()).matrix(m, n);
-      if (a.requires_grad()) a.grad().matrix(m, k).noalias() += gy * b.value().matrix(k, n).transpose();
-      if (b.requires_grad()) b.grad().matrix(k, n).noalias() += a.value().matrix(m, k).transpose() * gy;
+      if (a.requires_grad())
+        a.grad().matrix(m, k).noalias() += gy * b.value().matrix(k, n).transpose();
+      if (b.requires_grad())
+        b.grad().matrix(k, n).noalias() += a.value().matrix(m, k).transpose() * gy;
     });
   }
   return out;
@@ -48,7 +51,8 @@ Var linear(const Var& x, const Var& weight, const Var& bias) {
   out_shape.back() = out_features;
   Tensor y(out_shape);
   MatrixView ym = y.matrix(rows, out_features);
-  ym.noalias() = x.value().matrix(rows, in_features) * weight.value().matrix(out_features, in_features).transpose();
+  ym.noalias() = x.value().matrix(rows, in_features) *
+                 weight.value().matrix(out_features, in_features).transpose();
   if (bias.defined()) ym.rowwise() += bias.value().data.matrix().transpose();
   const bool rec = should_record({&x, &weight, &bias});
   Var out = make_output(std::move(y), rec);
@@ -57,13 +61,39 @@ Var linear(const Var& x, const Var& weight, const Var& bias) {
       if (!out.has_grad()) return;
       ConstMatrixView gy = std::as_const(out.grad()).matrix(rows, out_features);
       if (x.requires_grad()) {
-        x.grad().matrix(rows, in_features).noalias() += gy * weight.value().matrix(out_features, in_features);
+        x.grad().matrix(rows, in_features).noalias() +=
+            gy * weight.value().matrix(out_features, in_features);
       }
       if (weight.requires_grad()) {
         weight.grad().matrix(out_features, in_features).noalias() +=
             gy.transpose() * x.value().matrix(rows, in_features);
       }
       if (bias.requires_grad()) bias.grad().data += gy.colwise().sum().transpose().array();
+    });
+  }
+  return out;
+}
+
+Var embedding(const Var& table, const std::vector<int>& ids) {
+  detail::expect_rank("embedding", table, 2, "table");
+  const Index vocab = table.shape()[0], width = table.shape()[1],
+              n = static_cast<Index>(ids.size());
+  Tensor y({n, width});
+  for (Index i = 0; i < n; ++i) {
+    if (ids[i] < 0 || ids[i] >= vocab) {
+      detail::shape_error("embedding", "id " + std::to_string(ids[i]) + " outside [0, " +
+                                           std::to_string(vocab) + ")");
+    }
+    y.matrix(n, width).row(i) = table.value().matrix(vocab, width).row(ids[i]);
+  }
+  const bool rec = should_record({&table});
+  Var out = make_output(std::move(y), rec);
+  if (rec) {
+    record_backward([table, out, ids, vocab, width, n] {
+      if (!out.has_grad()) return;
+      MatrixView g = table.grad().matrix(vocab, width);
+      const ConstMatrixView gy = std::as_const(out.grad()).matrix(n, width);
+      for (Index i = 0; i < n; ++i) g.row(ids[i]) += gy.row(i);
     });
   }
   return out;

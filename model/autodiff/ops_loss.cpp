@@ -14,7 +14,8 @@ using detail::should_record;
 Var mse(const Var& pred, const Var& target, const Tensor* mask) {
   detail::expect_shape("mse", target, pred.shape(), "target");
   if (mask && mask->shape != pred.shape()) {
-    detail::shape_error("mse", "mask shape " + to_string(mask->shape) + " differs from " + to_string(pred.shape()));
+    detail::shape_error(
+        "mse", "mask shape " + to_string(mask->shape) + " differs from " + to_string(pred.shape()));
   }
   const Eigen::ArrayXf diff = pred.value().data - target.value().data;
   double weight_sum = 0.0, loss_sum = 0.0;
@@ -32,10 +33,12 @@ Var mse(const Var& pred, const Var& target, const Tensor* mask) {
   const bool rec = should_record({&pred, &target});
   Var out = make_output(std::move(y), rec);
   if (rec) {
-    std::shared_ptr<const Tensor> mask_copy = mask ? std::make_shared<const Tensor>(*mask) : nullptr;
+    std::shared_ptr<const Tensor> mask_copy =
+        mask ? std::make_shared<const Tensor>(*mask) : nullptr;
     record_backward([pred, target, out, mask_copy, inv_weight] {
       if (!out.has_grad()) return;
-      Eigen::ArrayXf g = (pred.value().data - target.value().data) * (2.0f * inv_weight * out.grad().data[0]);
+      Eigen::ArrayXf g =
+          (pred.value().data - target.value().data) * (2.0f * inv_weight * out.grad().data[0]);
       if (mask_copy) g *= mask_copy->data;
       if (pred.requires_grad()) pred.grad().data += g;
       if (target.requires_grad()) target.grad().data -= g;
@@ -46,10 +49,11 @@ Var mse(const Var& pred, const Var& target, const Tensor* mask) {
 
 Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
   if (logits.value().rank() < 1) detail::shape_error("cross_entropy", "logits need a class axis");
-  const Index vocab = logits.value().dim(-1), rows = logits.value().numel() / std::max<Index>(vocab, 1);
+  const Index vocab = logits.value().dim(-1),
+              rows = logits.value().numel() / std::max<Index>(vocab, 1);
   if (static_cast<Index>(targets.size()) != rows) {
-    detail::shape_error("cross_entropy", std::to_string(targets.size()) + " targets for " + std::to_string(rows) +
-                                             " rows of logits");
+    detail::shape_error("cross_entropy", std::to_string(targets.size()) + " targets for " +
+                                             std::to_string(rows) + " rows of logits");
   }
   const ConstMatrixView x = logits.value().matrix(rows, vocab);
   // Softmax probabilities of the counted rows, kept for the backward pass.
@@ -60,8 +64,8 @@ Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
     const int t = targets[r];
     if (t < 0) continue;
     if (t >= vocab) {
-      detail::shape_error("cross_entropy", "target " + std::to_string(t) + " outside vocabulary of " +
-                                               std::to_string(vocab));
+      detail::shape_error("cross_entropy", "target " + std::to_string(t) +
+                                               " outside vocabulary of " + std::to_string(vocab));
     }
     const float row_max = x.row(r).maxCoeff();
     const Eigen::ArrayXf e = (x.row(r).array() - row_max).exp().transpose();

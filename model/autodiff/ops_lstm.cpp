@@ -16,7 +16,9 @@ using detail::make_output;
 using detail::record_backward;
 using detail::should_record;
 
-RowMatrix sigmoid_of(const RowMatrix& z) { return (1.0f / (1.0f + (-z.array()).exp())).matrix(); }
+RowMatrix sigmoid_of(const RowMatrix& z) {
+  return (1.0f / (1.0f + (-z.array()).exp())).matrix();
+}
 
 struct LstmCache {
   LayerNormCache ln_ih, ln_hh, ln_cell;
@@ -30,7 +32,8 @@ LstmState lstm_cell(const Var& x, const LstmState& state, const LstmWeights& w) 
   const char* op = "lstm_cell";
   detail::expect_rank(op, x, 2, "x");
   detail::expect_rank(op, w.w_hh, 2, "w_hh");
-  const Index batch = x.shape()[0], in = x.shape()[1], hidden = w.w_hh.shape()[1], gates = 4 * hidden;
+  const Index batch = x.shape()[0], in = x.shape()[1], hidden = w.w_hh.shape()[1],
+              gates = 4 * hidden;
   detail::expect_shape(op, w.w_ih, {gates, in}, "w_ih");
   detail::expect_shape(op, w.w_hh, {gates, hidden}, "w_hh");
   detail::expect_shape(op, w.bias, {gates}, "bias");
@@ -48,10 +51,12 @@ LstmState lstm_cell(const Var& x, const LstmState& state, const LstmWeights& w) 
   const ConstMatrixView hm = state.h.value().matrix(batch, hidden);
   const ConstMatrixView cm = state.c.value().matrix(batch, hidden);
   RowMatrix from_x, from_h;
-  detail::layer_norm_forward(xm * w.w_ih.value().matrix(gates, in).transpose(), w.ln_ih_gamma.value().data,
-                             w.ln_ih_beta.value().data, 1e-5f, from_x, cache->ln_ih);
-  detail::layer_norm_forward(hm * w.w_hh.value().matrix(gates, hidden).transpose(), w.ln_hh_gamma.value().data,
-                             w.ln_hh_beta.value().data, 1e-5f, from_h, cache->ln_hh);
+  detail::layer_norm_forward(xm * w.w_ih.value().matrix(gates, in).transpose(),
+                             w.ln_ih_gamma.value().data, w.ln_ih_beta.value().data, 1e-5f, from_x,
+                             cache->ln_ih);
+  detail::layer_norm_forward(hm * w.w_hh.value().matrix(gates, hidden).transpose(),
+                             w.ln_hh_gamma.value().data, w.ln_hh_beta.value().data, 1e-5f, from_h,
+                             cache->ln_hh);
   RowMatrix pre = from_x + from_h;
   pre.rowwise() += w.bias.value().data.matrix().transpose();
   cache->i = sigmoid_of(pre.middleCols(0, hidden));
@@ -60,8 +65,8 @@ LstmState lstm_cell(const Var& x, const LstmState& state, const LstmWeights& w) 
   cache->o = sigmoid_of(pre.middleCols(3 * hidden, hidden));
   RowMatrix c_next = (cache->f.array() * cm.array() + cache->i.array() * cache->g.array()).matrix();
   RowMatrix cell_norm;
-  detail::layer_norm_forward(c_next, w.ln_cell_gamma.value().data, w.ln_cell_beta.value().data, 1e-5f, cell_norm,
-                             cache->ln_cell);
+  detail::layer_norm_forward(c_next, w.ln_cell_gamma.value().data, w.ln_cell_beta.value().data,
+                             1e-5f, cell_norm, cache->ln_cell);
   cache->tanh_cell = cell_norm.array().tanh().matrix();
   RowMatrix h_next = (cache->o.array() * cache->tanh_cell.array()).matrix();
 
@@ -81,24 +86,30 @@ LstmState lstm_cell(const Var& x, const LstmState& state, const LstmWeights& w) 
       if (next.c.has_grad()) gc = std::as_const(next.c.grad()).matrix(batch, hidden);
       // h' = o * tanh(LN(c')): back into o and, through the cell norm, into c'.
       const RowMatrix g_o = (gh.array() * k.tanh_cell.array()).matrix();
-      const RowMatrix g_cell_norm = (gh.array() * k.o.array() * (1.0f - k.tanh_cell.array().square())).matrix();
-      detail::layer_norm_backward(g_cell_norm, w.ln_cell_gamma.value().data, k.ln_cell, &gc,
-                                  w.ln_cell_gamma.requires_grad() ? &w.ln_cell_gamma.grad().data : nullptr,
-                                  w.ln_cell_beta.requires_grad() ? &w.ln_cell_beta.grad().data : nullptr);
+      const RowMatrix g_cell_norm =
+          (gh.array() * k.o.array() * (1.0f - k.tanh_cell.array().square())).matrix();
+      detail::layer_norm_backward(
+          g_cell_norm, w.ln_cell_gamma.value().data, k.ln_cell, &gc,
+          w.ln_cell_gamma.requires_grad() ? &w.ln_cell_gamma.grad().data : nullptr,
+          w.ln_cell_beta.requires_grad() ? &w.ln_cell_beta.grad().data : nullptr);
       // c' = f * c + i * g, then through the gate nonlinearities.
       RowMatrix g_pre(batch, gates);
-      g_pre.middleCols(0, hidden) = (gc.array() * k.g.array() * k.i.array() * (1.0f - k.i.array())).matrix();
+      g_pre.middleCols(0, hidden) =
+          (gc.array() * k.g.array() * k.i.array() * (1.0f - k.i.array())).matrix();
       if (state.c.requires_grad()) {
         state.c.grad().matrix(batch, hidden) += (gc.array() * k.f.array()).matrix();
       }
       const ConstMatrixView cm = state.c.value().matrix(batch, hidden);
-      g_pre.middleCols(hidden, hidden) = (gc.array() * cm.array() * k.f.array() * (1.0f - k.f.array())).matrix();
-      g_pre.middleCols(2 * hidden, hidden) = (gc.array() * k.i.array() * (1.0f - k.g.array().square())).matrix();
-      g_pre.middleCols(3 * hidden, hidden) = (g_o.array() * k.o.array() * (1.0f - k.o.array())).matrix();
+      g_pre.middleCols(hidden, hidden) =
+          (gc.array() * cm.array() * k.f.array() * (1.0f - k.f.array())).matrix();
+      g_pre.middleCols(2 * hidden, hidden) =
+          (gc.array() * k.i.array() * (1.0f - k.g.array().square())).matrix();
+      g_pre.middleCols(3 * hidden, hidden) =
+          (g_o.array() * k.o.array() * (1.0f - k.o.array())).matrix();
       if (w.bias.requires_grad()) w.bias.grad().data += g_pre.colwise().sum().transpose().array();
       // Both branches: layer norm, then the projection's input and weight gradients.
-      auto branch = [&](const LayerNormCache& ln, const Var& gamma, const Var& beta, const Var& weight,
-                        const Var& input, Index input_size) {
+      auto branch = [&](const LayerNormCache& ln, const Var& gamma, const Var& beta,
+                        const Var& weight, const Var& input, Index input_size) {
         const bool need_input = input.requires_grad(), need_weight = weight.requires_grad();
         if (!need_input && !need_weight && !gamma.requires_grad() && !beta.requires_grad()) return;
         RowMatrix g_proj = RowMatrix::Zero(batch, gates);
@@ -106,7 +117,8 @@ LstmState lstm_cell(const Var& x, const LstmState& state, const LstmWeights& w) 
                                     gamma.requires_grad() ? &gamma.grad().data : nullptr,
                                     beta.requires_grad() ? &beta.grad().data : nullptr);
         if (need_input) {
-          input.grad().matrix(batch, input_size).noalias() += g_proj * weight.value().matrix(gates, input_size);
+          input.grad().matrix(batch, input_size).noalias() +=
+              g_proj * weight.value().matrix(gates, input_size);
         }
         if (need_weight) {
           weight.grad().matrix(gates, input_size).noalias() +=

@@ -46,8 +46,12 @@ Var row_softmax(const Var& x, bool log_space) {
 }
 }  // namespace
 
-Var softmax(const Var& x) { return row_softmax(x, false); }
-Var log_softmax(const Var& x) { return row_softmax(x, true); }
+Var softmax(const Var& x) {
+  return row_softmax(x, false);
+}
+Var log_softmax(const Var& x) {
+  return row_softmax(x, true);
+}
 
 Var layer_norm(const Var& x, const Var& gamma, const Var& beta, float eps) {
   const Index d = x.value().dim(-1), rows = x.value().numel() / d;
@@ -55,7 +59,8 @@ Var layer_norm(const Var& x, const Var& gamma, const Var& beta, float eps) {
   detail::expect_shape("layer_norm", beta, {d}, "beta");
   auto cache = std::make_shared<detail::LayerNormCache>();
   RowMatrix y;
-  detail::layer_norm_forward(x.value().matrix(rows, d), gamma.value().data, beta.value().data, eps, y, *cache);
+  detail::layer_norm_forward(x.value().matrix(rows, d), gamma.value().data, beta.value().data, eps,
+                             y, *cache);
   const bool rec = should_record({&x, &gamma, &beta});
   Var out = make_output(Tensor(x.shape(), Eigen::Map<Eigen::ArrayXf>(y.data(), y.size())), rec);
   if (rec) {

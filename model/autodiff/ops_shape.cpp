@@ -40,13 +40,15 @@ Var reshape(const Var& x, Shape shape) {
   }
   if (inferred >= 0) {
     if (known == 0 || x.value().numel() % known != 0) {
-      detail::shape_error("reshape", "cannot infer -1 of " + to_string(shape) + " from " + to_string(x.shape()));
+      detail::shape_error(
+          "reshape", "cannot infer -1 of " + to_string(shape) + " from " + to_string(x.shape()));
     }
     shape[inferred] = x.value().numel() / known;
   }
   if (numel(shape) != x.value().numel()) {
-    detail::shape_error("reshape", to_string(x.shape()) + " has " + std::to_string(x.value().numel()) +
-                                       " values, " + to_string(shape) + " needs " + std::to_string(numel(shape)));
+    detail::shape_error("reshape", to_string(x.shape()) + " has " +
+                                       std::to_string(x.value().numel()) + " values, " +
+                                       to_string(shape) + " needs " + std::to_string(numel(shape)));
   }
   const bool rec = should_record({&x});
   Var out = make_output(Tensor(std::move(shape), x.value().data), rec);
@@ -100,7 +102,8 @@ Var concat(const std::vector<Var>& parts, int axis) {
         if (p.requires_grad()) {
           Eigen::ArrayXf& gp = p.grad().data;
           for (Index o = 0; o < s.outer; ++o) {
-            gp.segment(o * block, block) += g.segment(o * total.axis * total.inner + offset * total.inner, block);
+            gp.segment(o * block, block) +=
+                g.segment(o * total.axis * total.inner + offset * total.inner, block);
           }
         }
         offset += s.axis;
@@ -114,15 +117,17 @@ Var slice(const Var& x, int axis, Index start, Index length) {
   const int ax = normalize_axis(axis, x.value().rank());
   const AxisSplit s = split_at(x.shape(), ax);
   if (start < 0 || length < 0 || start + length > s.axis) {
-    detail::shape_error("slice", "range [" + std::to_string(start) + ", " + std::to_string(start + length) +
-                                     ") outside axis " + std::to_string(ax) + " of " + to_string(x.shape()));
+    detail::shape_error("slice", "range [" + std::to_string(start) + ", " +
+                                     std::to_string(start + length) + ") outside axis " +
+                                     std::to_string(ax) + " of " + to_string(x.shape()));
   }
   Shape out_shape = x.shape();
   out_shape[ax] = length;
   Tensor y(out_shape);
   const Index block = length * s.inner;
   for (Index o = 0; o < s.outer; ++o) {
-    y.data.segment(o * block, block) = x.value().data.segment((o * s.axis + start) * s.inner, block);
+    y.data.segment(o * block, block) =
+        x.value().data.segment((o * s.axis + start) * s.inner, block);
   }
   const bool rec = should_record({&x});
   Var out = make_output(std::move(y), rec);

@@ -70,7 +70,8 @@ Var gaussian_heatmap(const Var& points, Index height, Index width, float heatmap
   for (Index r = 0; r < rows; ++r) {
     const Eigen::ArrayXf ex = (-(gx - pts(r, 0)).square() / heatmap_size).exp();
     const Eigen::ArrayXf ey = (-(gy - pts(r, 1)).square() / heatmap_size).exp();
-    MatrixView(y.ptr() + r * height * width, height, width).noalias() = ey.matrix() * ex.matrix().transpose();
+    MatrixView(y.ptr() + r * height * width, height, width).noalias() =
+        ey.matrix() * ex.matrix().transpose();
   }
   const bool rec = should_record({&points});
   Var out = make_output(std::move(y), rec);

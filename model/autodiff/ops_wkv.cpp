@@ -52,7 +52,7 @@ WkvResult wkv(const Var& w, const Var& u, const Var& k, const Var& v, const Var&
   const ArrayXf& wv = w.value().data;
   const ArrayXf& uv = u.value().data;
   const Index plane = steps * channels;
-#pragma omp parallel for num_threads(static_cast<int>(std::min<Index>(num_threads(), batch)))
+#pragma omp parallel for num_threads(static_cast <int>(std::min <Index>(num_threads(), batch)))
   for (Index b = 0; b < batch; ++b) {
     ArrayXf aa = ArrayXf::Zero(channels), bb = ArrayXf::Zero(channels);
     ArrayXf pp = ArrayXf::Constant(channels, kWkvEmptyLogScale);
@@ -112,10 +112,12 @@ WkvResult wkv(const Var& w, const Var& u, const Var& k, const Var& v, const Var&
         for (Index t = 0; t < steps; ++t) {
           const ArrayXd pp_prev = at(c.pp, t);
           const ArrayXd yt = at(out.value(), t), g = at(gy, t);
-          gw += g * (alpha - yt * beta) * (pp_prev - at(c.log_scale, t)).exp() / at(c.denominator, t);
-          const ArrayXd pp_next = t + 1 < steps
-                                      ? at(c.pp, t + 1)
-                                      : final_state.data.segment((b * 3 + 2) * channels, channels).cast<double>();
+          gw +=
+              g * (alpha - yt * beta) * (pp_prev - at(c.log_scale, t)).exp() / at(c.denominator, t);
+          const ArrayXd pp_next =
+              t + 1 < steps
+                  ? at(c.pp, t + 1)
+                  : final_state.data.segment((b * 3 + 2) * channels, channels).cast<double>();
           const ArrayXd carry = (wd + pp_prev - pp_next).exp();
           alpha = (at(c.aa, t) + alpha) * carry;
           beta = (at(c.bb, t) + beta) * carry;
@@ -131,7 +133,8 @@ WkvResult wkv(const Var& w, const Var& u, const Var& k, const Var& v, const Var&
           const ArrayXd later = (kt + sigma).exp();                   // e^(k_t) * e^sigma
           gu_total += direct * (vt - yt);
           if (v.requires_grad()) {
-            v.grad().data.segment(b * plane + t * channels, channels) += (direct + s * later).cast<float>();
+            v.grad().data.segment(b * plane + t * channels, channels) +=
+                (direct + s * later).cast<float>();
           }
           if (k.requires_grad()) {
             k.grad().data.segment(b * plane + t * channels, channels) +=
@@ -156,7 +159,8 @@ WkvResult wkv(const Var& w, const Var& u, const Var& k, const Var& v, const Var&
           float* gs = state.grad().ptr() + b * 3 * channels;
           Eigen::Map<ArrayXf>(gs, channels) += g_aa.cast<float>();
           Eigen::Map<ArrayXf>(gs + channels, channels) += g_bb.cast<float>();
-          Eigen::Map<ArrayXf>(gs + 2 * channels, channels) += (aa0 * g_aa + bb0 * g_bb).cast<float>();
+          Eigen::Map<ArrayXf>(gs + 2 * channels, channels) +=
+              (aa0 * g_aa + bb0 * g_bb).cast<float>();
         }
       }
       if (w.requires_grad()) w.grad().data += gw_total.cast<float>();

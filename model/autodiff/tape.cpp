@@ -44,10 +44,16 @@ void Tape::backward(const Var& output, const Tensor& seed) {
   clear();
 }
 
-Recording::Recording(Tape& tape) : previous_(current_tape) { current_tape = &tape; }
-Recording::~Recording() { current_tape = previous_; }
+Recording::Recording(Tape& tape) : previous_(current_tape) {
+  current_tape = &tape;
+}
+Recording::~Recording() {
+  current_tape = previous_;
+}
 
-Tape* active_tape() { return current_tape; }
+Tape* active_tape() {
+  return current_tape;
+}
 
 void set_num_threads(int threads) {
   if (threads < 1) throw std::invalid_argument("thread count must be at least 1");
@@ -55,7 +61,9 @@ void set_num_threads(int threads) {
   omp_set_num_threads(threads);
 }
 
-int num_threads() { return Eigen::nbThreads(); }
+int num_threads() {
+  return Eigen::nbThreads();
+}
 
 void retain_freed_memory() {
   constexpr int kBytes = 512 << 20;

@@ -100,7 +100,8 @@ Tape* active_tape();
 class Parameter {
  public:
   Parameter() = default;
-  Parameter(std::string name, Tensor value) : name_(std::move(name)), var_(std::move(value), true) {}
+  Parameter(std::string name, Tensor value)
+      : name_(std::move(name)), var_(std::move(value), true) {}
 
   const std::string& name() const { return name_; }
   const Var& var() const { return var_; }

@@ -54,7 +54,9 @@ int normalize_axis(int axis, int rank) {
   return a;
 }
 
-Index Tensor::dim(int axis) const { return shape[normalize_axis(axis, rank())]; }
+Index Tensor::dim(int axis) const {
+  return shape[normalize_axis(axis, rank())];
+}
 
 MatrixView Tensor::matrix(Index rows, Index cols) {
   if (rows * cols != numel()) throw std::invalid_argument("matrix view does not cover tensor");
