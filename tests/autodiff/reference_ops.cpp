@@ -206,6 +206,16 @@ RefTensor matmul(const RefTensor& a, const RefTensor& b) {
   return y;
 }
 
+RefTensor embedding(const RefTensor& table, const std::vector<int>& ids) {
+  const long width = table.shape[1];
+  RefTensor out;
+  out.shape = {static_cast<long>(ids.size()), width};
+  for (int id : ids) {
+    for (long c = 0; c < width; ++c) out.data.push_back(table.data[id * width + c]);
+  }
+  return out;
+}
+
 RefTensor linear(const RefTensor& x, const RefTensor& weight, const RefTensor* bias) {
   const long out = weight.shape[0], in = weight.shape[1], rows = x.numel() / in;
   if (x.dim(-1) != in) fail("linear shapes");

@@ -49,6 +49,7 @@ RefTensor slice(const RefTensor& x, int axis, long start, long length);
 // ---- Linear algebra; an absent bias is nullptr ----------------------------
 RefTensor matmul(const RefTensor& a, const RefTensor& b);  // a [..., M, K], b [K, N]
 RefTensor linear(const RefTensor& x, const RefTensor& weight, const RefTensor* bias);
+RefTensor embedding(const RefTensor& table, const std::vector<int>& ids);  // table [V, C]
 
 // ---- Last-axis softmax and layer norm ---------------------------------------
 RefTensor softmax(const RefTensor& x);

@@ -56,6 +56,15 @@ TEST(LinearGrad, LinearOn3DInputFlattensLeadingDims) {
       [](const Refs& r) { return ref::linear(r[0], r[1], nullptr); }));
 }
 
+TEST(LinearGrad, EmbeddingGathersRowsAndSumsGradientsOfRepeatedIds) {
+  gc::Rng rng(46);
+  const std::vector<int> ids = {3, 0, 3, 5, 1, 3};  // id 3 three times, ids 2 and 4 unused
+  EXPECT_TRUE(gc::gradcheck(
+      {gc::wrt(rng.uniform({6, 4}))}, [&](const Vars& v) { return ops::embedding(v[0], ids); },
+      [&](const Refs& r) { return ref::embedding(r[0], ids); }));
+  EXPECT_THROW(ops::embedding(Var(Tensor({6, 4})), {6}), std::invalid_argument);
+}
+
 TEST(LinearGrad, OnlyTheTrainableOperandGetsAGradient) {
   gc::Rng rng(50);
   EXPECT_TRUE(gc::gradcheck(
