@@ -17,6 +17,10 @@ add_library(slv_model
   nn/parameters.cpp
   rwkv/rwkv.cpp
   rwkv/checkpoint.cpp
+  nn/layers.cpp
+  satrrnn/satrrnn.cpp
+  slv/shared_latent.cpp
+  slv/joint_model.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

@@ -1,0 +1,119 @@
+#include "slv/joint_model.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace slv {
+namespace {
+
+// [B, T, ...] -> frames [from, from + count) of every sequence, as [B * count, ...].
+Var frames(const Var& sequences, Index from, Index count) {
+  Shape flat = sequences.shape();
+  const Index batch = flat[0];
+  flat.erase(flat.begin());
+  flat[0] = batch * count;
+  return ops::reshape(ops::slice(sequences, 1, from, count), flat);
+}
+
+// Mask over [B, T-1, rest...] targets: 1 where frame t + 1 lies inside the sequence.
+Tensor target_mask(const std::vector<Index>& lengths, Index steps, Shape per_frame) {
+  Index inner = numel(per_frame);
+  Shape shape{static_cast<Index>(lengths.size()) * (steps - 1)};
+  shape.insert(shape.end(), per_frame.begin(), per_frame.end());
+  Tensor mask(shape);
+  for (size_t b = 0; b < lengths.size(); ++b) {
+    for (Index t = 0; t + 1 < std::min(lengths[b], steps); ++t) {
+      mask.data.segment((b * (steps - 1) + t) * inner, inner).setOnes();
+    }
+  }
+  return mask;
+}
+
+}  // namespace
+
+JointModel::JointModel(const JointConfig& config, Rng& rng)
+    : config_(config),
+      satrrnn_(store_, config.satrrnn, rng),
+      rwkv_(store_, config.rwkv, rng, "rwkv."),
+      shared_(store_, config.slv, config.rwkv.n_embd, config.rwkv.n_layer, rng) {}
+
+Var JointModel::language_loss(const std::vector<std::vector<int>>& instructions,
+                              const Var& slv) const {
+  size_t longest = 0;
+  for (const auto& s : instructions) longest = std::max(longest, s.size());
+  // Inputs BOS + s padded with EOS; targets s + EOS padded with -1 (ignored).
+  std::vector<std::vector<int>> inputs;
+  std::vector<int> targets;
+  for (const auto& s : instructions) {
+    std::vector<int> in(longest + 1, kEndOfText);
+    std::copy(s.begin(), s.end(), in.begin() + 1);
+    inputs.push_back(in);
+    for (size_t t = 0; t <= longest; ++t)
+      targets.push_back(t < s.size() ? s[t] : t == s.size() ? kEndOfText : -1);
+  }
+  const Var logits = rwkv_.forward(inputs, shared_.language_inputs(slv));
+  return ops::cross_entropy(logits, targets);
+}
+
+Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
+  const SatrrnnConfig& c = config_.satrrnn;
+  const Index b = batch.images.shape.at(0), steps = batch.images.shape.at(1), size = c.image_size;
+  if (steps < 2) throw std::invalid_argument("training sequences need at least two frames");
+  if (static_cast<Index>(batch.lengths.size()) != b ||
+      static_cast<Index>(batch.instructions.size()) != b ||
+      slv.shape() != Shape{b, config_.slv.dim}) {
+    throw std::invalid_argument("batch parts disagree on the number of sequences");
+  }
+  const Shape frame{b * steps, 3, size, size};
+  const Var images(batch.images);
+  const Encoded enc =
+      satrrnn_.encode(ops::reshape(images, frame), Var(Tensor(frame, batch.masks_b.data)),
+                      Var(Tensor(frame, batch.masks_c.data)));
+  const Var joints(batch.joints);
+  const Var attended =
+      ops::reshape(satrrnn_.attend(enc.points, ops::reshape(joints, {b * steps, c.joints})),
+                   {b, steps, c.tokens() * c.token_width});
+  // The LSTM runs over frames 0..T-2 with the SLV's context at every step.
+  const Var context = shared_.motion_context(slv);
+  std::vector<ops::LstmState> state = satrrnn_.initial_state(b);
+  std::vector<Var> hidden;
+  for (Index t = 0; t + 1 < steps; ++t) {
+    const Var h = satrrnn_.recur(frames(attended, t, 1), context, state);
+    hidden.push_back(ops::reshape(h, {b, 1, c.lstm_hidden}));
+  }
+  const Var h = ops::reshape(ops::concat(hidden, 1), {b * (steps - 1), c.lstm_hidden});
+  const Var next_points = satrrnn_.predict_points(h);
+  const Var next_joints = satrrnn_.predict_joints(h);
+  const Var points = ops::reshape(enc.points, {b, steps, c.points(), 2});
+  const Var features = ops::reshape(
+      enc.features, {b, steps, c.image_channels[2], c.feature_size(), c.feature_size()});
+  const Var next_image = satrrnn_.decode(next_points, frames(features, 0, steps - 1));
+
+  const Tensor joint_mask = target_mask(batch.lengths, steps, {c.joints});
+  const Tensor point_mask = target_mask(batch.lengths, steps, {c.points(), 2});
+  const Tensor image_mask = target_mask(batch.lengths, steps, {3, size, size});
+  Losses l;
+  l.joint = ops::mse(next_joints, frames(joints, 1, steps - 1), &joint_mask);
+  // The encoder's points at t + 1 are a target with gradient (EIPL's "bidirectional" point loss).
+  l.point = ops::mse(next_points, frames(points, 1, steps - 1), &point_mask);
+  l.image = ops::mse(next_image, frames(images, 1, steps - 1), &image_mask);
+  l.language = language_loss(batch.instructions, slv);
+  const LossWeights& w = config_.weights;
+  l.total = ops::add(
+      ops::add(ops::scale(l.joint, w.joint), ops::scale(ops::add(l.image, l.point), w.sensory)),
+      ops::scale(l.language, w.language));
+  return l;
+}
+
+StepOutput JointModel::step(const Var& image, const Var& mask_b, const Var& mask_c,
+                            const Var& joints, const Var& slv, std::vector<ops::LstmState>& state,
+                            bool predict_image) const {
+  const Encoded enc = satrrnn_.encode(image, mask_b, mask_c);
+  const Var h =
+      satrrnn_.recur(satrrnn_.attend(enc.points, joints), shared_.motion_context(slv), state);
+  StepOutput out{satrrnn_.predict_joints(h), satrrnn_.predict_points(h), enc.points, Var()};
+  if (predict_image) out.image = satrrnn_.decode(out.points, enc.features);
+  return out;
+}
+
+}  // namespace slv

@@ -1,0 +1,82 @@
+// The whole model of the paper: SATrRNN and RWKV-4 joined by the shared
+// latent variables, with the training losses (§4.4) and the control step.
+#pragma once
+
+#include <vector>
+
+#include "rwkv/rwkv.h"
+#include "satrrnn/satrrnn.h"
+#include "slv/shared_latent.h"
+
+namespace slv {
+
+struct LossWeights {
+  float joint = 1.0f;     // alpha
+  float sensory = 0.1f;   // beta, on the image and the attention points
+  float language = 0.1f;  // gamma
+};
+
+struct JointConfig {
+  SatrrnnConfig satrrnn;
+  RwkvConfig rwkv;
+  SharedLatentConfig slv;
+  LossWeights weights;
+};
+
+// B demonstrations padded to T frames; images and joints normalised to [0.1, 0.9].
+struct SequenceBatch {
+  Tensor images, masks_b, masks_c;             // [B, T, 3, S, S]
+  Tensor joints;                               // [B, T, joints]
+  std::vector<Index> lengths;                  // valid frames of each sequence, >= 2
+  std::vector<std::vector<int>> instructions;  // token ids of each sequence's instruction
+};
+
+struct Losses {
+  Var joint, image, point, language;  // each one value
+  Var total;                          // alpha*joint + beta*(image + point) + gamma*language
+};
+
+// What one control step predicts for a batch of episodes.
+struct StepOutput {
+  Var joints;          // next joints [B, joints]
+  Var points;          // next attention points [B, 6, 2]
+  Var encoded_points;  // the points extracted from this frame [B, 6, 2]
+  Var image;           // next image [B, 3, S, S], only when asked for
+};
+
+// The language model reads BOS + instruction and predicts instruction + EOS;
+// GPT-NeoX's <|endoftext|> (id 0) serves as both, as in RWKV-4's training.
+constexpr int kEndOfText = 0;
+
+class JointModel {
+ public:
+  JointModel(const JointConfig& config, Rng& rng);
+  JointModel(const JointModel&) = delete;
+  JointModel& operator=(const JointModel&) = delete;
+
+  const JointConfig& config() const { return config_; }
+  ParameterStore& parameters() { return store_; }
+  const Satrrnn& satrrnn() const { return satrrnn_; }
+  const Rwkv& rwkv() const { return rwkv_; }
+  const SharedLatent& shared_latent() const { return shared_; }
+
+  // Teacher-forced: frames 0..T-2 predict frames 1..T-1 (sarnn.md §2), and the
+  // RWKV, steered by the SLV, reconstructs each instruction. slv [B, dim].
+  Losses losses(const SequenceBatch& batch, const Var& slv) const;
+  // The language term alone: mean token cross-entropy of the instructions under slv [B, dim].
+  Var language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv) const;
+
+  // One step of motion generation from the current frame; `state` (from
+  // satrrnn().initial_state) carries the LSTM across steps.
+  StepOutput step(const Var& image, const Var& mask_b, const Var& mask_c, const Var& joints,
+                  const Var& slv, std::vector<ops::LstmState>& state, bool predict_image) const;
+
+ private:
+  JointConfig config_;
+  ParameterStore store_;
+  Satrrnn satrrnn_;
+  Rwkv rwkv_;
+  SharedLatent shared_;
+};
+
+}  // namespace slv

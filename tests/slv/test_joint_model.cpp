@@ -1,0 +1,164 @@
+// The joint model: Table I's shapes and sizes, the training losses, the
+// agreement of the training path with the control step, and which
+// parameters receive gradients.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "slv/joint_model.h"
+
+namespace slv {
+namespace {
+
+JointConfig small_config() {
+  JointConfig c;
+  c.rwkv = RwkvConfig{2, 16, 32, 0};
+  return c;
+}
+
+Tensor random_frames(Shape shape, Rng& rng) {
+  return uniform(std::move(shape), 0.1f, 0.9f, rng);
+}
+
+SequenceBatch random_batch(const JointConfig& c, Index b, Index t, Rng& rng) {
+  const Index s = c.satrrnn.image_size;
+  SequenceBatch batch;
+  batch.images = random_frames({b, t, 3, s, s}, rng);
+  batch.masks_b = random_frames({b, t, 3, s, s}, rng);
+  batch.masks_c = random_frames({b, t, 3, s, s}, rng);
+  batch.joints = random_frames({b, t, c.satrrnn.joints}, rng);
+  for (Index i = 0; i < b; ++i) {
+    batch.lengths.push_back(t - i);  // the second sequence is one frame shorter (padded)
+    batch.instructions.push_back({5, 9, static_cast<int>(3 + i), 17});
+  }
+  batch.instructions[0].push_back(2);  // instructions of different lengths
+  return batch;
+}
+
+TEST(JointModel, StagesHaveTheShapesOfTableI) {
+  const JointConfig c = small_config();
+  Rng rng(1);
+  JointModel model(c, rng);
+  const Var image(random_frames({2, 3, 64, 64}, rng)), joints(random_frames({2, 8}, rng));
+  const Encoded enc = model.satrrnn().encode(image, image, image);
+  EXPECT_EQ(enc.features.shape(), (Shape{2, 6, 58, 58}));
+  EXPECT_EQ(enc.points.shape(), (Shape{2, 6, 2}));
+  EXPECT_GE(enc.points.value().data.minCoeff(), 0.0f);
+  EXPECT_LE(enc.points.value().data.maxCoeff(), 1.0f);
+  EXPECT_EQ(model.satrrnn().attend(enc.points, joints).shape(), (Shape{2, 140}));
+  auto state = model.satrrnn().initial_state(2);
+  const StepOutput out = model.step(image, image, image, joints, Var(Tensor({2, 5})), state, true);
+  EXPECT_EQ(out.joints.shape(), (Shape{2, 8}));
+  EXPECT_EQ(out.points.shape(), (Shape{2, 6, 2}));
+  EXPECT_EQ(out.image.shape(), (Shape{2, 3, 64, 64}));
+  EXPECT_EQ(state.size(), 3u);
+  EXPECT_EQ(state[2].h.shape(), (Shape{2, 100}));
+  auto state2 = model.satrrnn().initial_state(2);
+  EXPECT_FALSE(
+      model.step(image, image, image, joints, Var(Tensor({2, 5})), state2, false).image.defined());
+}
+
+TEST(JointModel, ParameterCountsFollowTableI) {
+  Rng rng(1);
+  JointModel model(small_config(), rng);
+  ParameterStore& p = model.parameters();
+  auto conv = [](Index in, Index out) { return in * out * 9 + out; };
+  EXPECT_EQ(p.count("satrrnn.image_encoder."), conv(3, 18) + conv(18, 36) + conv(36, 6));
+  EXPECT_EQ(p.count("satrrnn.point_encoder_0."), conv(3, 9) + conv(9, 18) + conv(18, 3));
+  EXPECT_EQ(p.count("satrrnn.point_encoder_1."), conv(3, 9) + conv(9, 18) + conv(18, 3));
+  EXPECT_EQ(p.count("satrrnn.decoder."), conv(6, 18) + conv(18, 36) + conv(36, 3));
+  // LSTM: 4H x (in + H) weights, 4H bias, layer norms 2 x 4H twice and 2 x H.
+  auto lstm = [](Index in, Index h) { return 4 * h * (in + h) + 4 * h + 4 * 4 * h + 2 * h; };
+  EXPECT_EQ(p.count("satrrnn.lstm."), lstm(140 + 100, 100) + 2 * lstm(100, 100));
+  EXPECT_EQ(p.count("satrrnn.point_head."), 100 * 12 + 12);
+  EXPECT_EQ(p.count("satrrnn.joint_head."), 100 * 8 + 8);
+  EXPECT_EQ(p.count("satrrnn.joint_token."), 8 * 20 + 20 + 2 * 20);
+  EXPECT_EQ(p.count("satrrnn.point_token."), 2 * 20 + 20 + 2 * 20);
+  // Transformer layer: attention 4 * (20*20 + 20), FFN 20*80 + 80 + 80*20 + 20, two norms.
+  EXPECT_EQ(p.count("satrrnn.transformer."),
+            4 * (4 * (20 * 20 + 20) + (20 * 80 + 80 + 80 * 20 + 20) + 4 * 20));
+  // SLV connectors: 5 -> 100 -> 100 (second layer normalised); 5 -> 16 -> 16, then 2 blocks of 16
+  // x 16.
+  EXPECT_EQ(p.count("slv.motion."), (5 * 100 + 100) + (100 * 100 + 100 + 200));
+  EXPECT_EQ(p.count("slv.language."), (5 * 16 + 16) + (16 * 16 + 16 + 32));
+  EXPECT_EQ(p.count("slv.language_block."), 2 * (16 * 16 + 16));
+}
+
+TEST(JointModel, TrainingLossesAreFiniteAndReachEveryTrainableWeightButTheFrozenRwkv) {
+  const JointConfig c = small_config();
+  Rng rng(2);
+  JointModel model(c, rng);
+  model.parameters().set_frozen("rwkv.", true);
+  const SequenceBatch batch = random_batch(c, 2, 4, rng);
+  Var slv(normal({2, 5}, 0.5f, rng), true);
+  Tape tape;
+  Losses l;
+  {
+    Recording on(tape);
+    l = model.losses(batch, slv);
+  }
+  for (const Var& v : {l.joint, l.image, l.point, l.language, l.total}) {
+    EXPECT_TRUE(std::isfinite(v.value().data[0]));
+    EXPECT_GT(v.value().data[0], 0.0f);
+  }
+  const float expected = l.joint.value().data[0] +
+                         0.1f * (l.image.value().data[0] + l.point.value().data[0]) +
+                         0.1f * l.language.value().data[0];
+  EXPECT_NEAR(l.total.value().data[0], expected, 1e-5f * expected);
+  tape.backward(l.total);
+  EXPECT_TRUE(slv.has_grad());
+  EXPECT_GT(slv.grad().data.abs().maxCoeff(), 0.0f);
+  for (Parameter* p : model.parameters().all()) {
+    const bool rwkv = p->name().rfind("rwkv.", 0) == 0;
+    EXPECT_EQ(p->var().has_grad(), !rwkv) << p->name();
+  }
+}
+
+TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
+  const JointConfig c = small_config();
+  Rng rng(3);
+  JointModel model(c, rng);
+  SequenceBatch batch = random_batch(c, 2, 4, rng);
+  batch.lengths = {4, 4};
+  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
+  const Losses l = model.losses(batch, Var(slv_values));
+  // The same joint loss from the control step, frame by frame.
+  auto state = model.satrrnn().initial_state(2);
+  const Index s = 64, frame = 3 * s * s;
+  double squared = 0;
+  for (Index t = 0; t < 3; ++t) {
+    Tensor img({2, 3, s, s}), mb({2, 3, s, s}), mc({2, 3, s, s}), j({2, 8});
+    for (Index b = 0; b < 2; ++b) {
+      img.data.segment(b * frame, frame) = batch.images.data.segment((b * 4 + t) * frame, frame);
+      mb.data.segment(b * frame, frame) = batch.masks_b.data.segment((b * 4 + t) * frame, frame);
+      mc.data.segment(b * frame, frame) = batch.masks_c.data.segment((b * 4 + t) * frame, frame);
+      j.data.segment(b * 8, 8) = batch.joints.data.segment((b * 4 + t) * 8, 8);
+    }
+    const StepOutput out =
+        model.step(Var(img), Var(mb), Var(mc), Var(j), Var(slv_values), state, false);
+    for (Index b = 0; b < 2; ++b) {
+      const Eigen::ArrayXf target = batch.joints.data.segment((b * 4 + t + 1) * 8, 8);
+      squared += (out.joints.value().data.segment(b * 8, 8) - target).square().cast<double>().sum();
+    }
+  }
+  EXPECT_NEAR(l.joint.value().data[0], squared / (2 * 3 * 8), 1e-6);
+}
+
+TEST(JointModel, PaddedFramesDoNotChangeTheLosses) {
+  const JointConfig c = small_config();
+  Rng rng(4);
+  JointModel model(c, rng);
+  SequenceBatch batch = random_batch(c, 2, 4, rng);  // sequence 1 has 3 valid frames
+  const Var slv(normal({2, 5}, 0.5f, rng));
+  const Losses before = model.losses(batch, slv);
+  const Index frame = 3 * 64 * 64;
+  batch.images.data.segment((1 * 4 + 3) * frame, frame).setConstant(0.5f);
+  batch.joints.data.segment((1 * 4 + 3) * 8, 8).setConstant(0.2f);
+  const Losses after = model.losses(batch, slv);
+  EXPECT_EQ(before.joint.value().data[0], after.joint.value().data[0]);
+  EXPECT_EQ(before.image.value().data[0], after.image.value().data[0]);
+  EXPECT_EQ(before.point.value().data[0], after.point.value().data[0]);
+}
+
+}  // namespace
+}  // namespace slv
