@@ -21,6 +21,7 @@ add_library(slv_model
   satrrnn/satrrnn.cpp
   slv/shared_latent.cpp
   slv/joint_model.cpp
+  slv/error_regression.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

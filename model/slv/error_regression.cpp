@@ -1,0 +1,120 @@
+#include "slv/error_regression.h"
+
+#include <chrono>
+#include <optional>
+#include <stdexcept>
+
+#include "optim/radam.h"
+
+namespace slv {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+// Freezes every weight of the model while alive and restores the flags after.
+class FrozenWeights {
+ public:
+  explicit FrozenWeights(ParameterStore& store) : params_(store.all()) {
+    for (Parameter* p : params_) {
+      was_frozen_.push_back(p->frozen());
+      p->set_frozen(true);
+    }
+  }
+  ~FrozenWeights() {
+    for (size_t i = 0; i < params_.size(); ++i) params_[i]->set_frozen(was_frozen_[i]);
+  }
+
+ private:
+  std::vector<Parameter*> params_;
+  std::vector<bool> was_frozen_;
+};
+
+Var as_batch_of_one(const Tensor& t) {
+  Shape shape = t.shape;
+  shape.insert(shape.begin(), 1);
+  return Var(Tensor(shape, t.data));
+}
+
+}  // namespace
+
+ErResult error_regression(const JointModel& model, const ErInput& input, const ErOptions& options) {
+  if (options.iterations < 0 || !(options.learning_rate > 0)) {
+    throw std::invalid_argument(
+        "error regression needs iterations >= 0 and a positive learning rate");
+  }
+  const SatrrnnConfig& c = model.config().satrrnn;
+  const Shape frame{3, c.image_size, c.image_size};
+  if (input.image.shape != frame || input.mask_b.shape != frame || input.mask_c.shape != frame ||
+      input.joints.shape != Shape{c.joints}) {
+    throw std::invalid_argument(
+        "error regression input does not match the model's image and joint sizes");
+  }
+  FrozenWeights frozen(const_cast<JointModel&>(model).parameters());
+  ErResult result;
+
+  // The encoders and the transformer do not depend on the SLV: run them once.
+  auto start = std::chrono::steady_clock::now();
+  const Encoded enc = model.satrrnn().encode(
+      as_batch_of_one(input.image), as_batch_of_one(input.mask_b), as_batch_of_one(input.mask_c));
+  const Var attended = model.satrrnn().attend(enc.points, as_batch_of_one(input.joints));
+  result.encoded_points = Tensor({c.points(), 2}, enc.points.value().data);
+  result.encode_ms = ms_since(start);
+
+  start = std::chrono::steady_clock::now();
+  Parameter slv("slv", Tensor({1, model.config().slv.dim}));
+  RAdamOptions radam;
+  radam.lr = options.learning_rate;
+  RAdam optimiser({&slv}, radam);
+  for (int i = 0; i <= options.iterations; ++i) {
+    const bool update = i < options.iterations;  // the last pass only measures the result
+    Tape tape;
+    Var point_loss, language_loss, loss;
+    {
+      std::optional<Recording> on;
+      if (update) on.emplace(tape);
+      auto state = model.satrrnn().initial_state(1);
+      const Var h =
+          model.satrrnn().recur(attended, model.shared_latent().motion_context(slv.var()), state);
+      point_loss = ops::mse(model.satrrnn().predict_points(h), enc.points);
+      language_loss = model.language_loss({input.instruction}, slv.var());
+      loss = ops::add(point_loss, language_loss);
+    }
+    result.losses.push_back(loss.value().data[0]);
+    result.point_losses.push_back(point_loss.value().data[0]);
+    result.language_losses.push_back(language_loss.value().data[0]);
+    if (update) {
+      tape.backward(loss);
+      optimiser.step();
+      optimiser.zero_grad();
+    }
+  }
+  result.slv = Tensor({model.config().slv.dim}, slv.value().data);
+  result.regress_ms = ms_since(start);
+
+  start = std::chrono::steady_clock::now();
+  result.decoded = decode_instruction(model, result.slv, options.max_decoded_tokens);
+  result.decode_ms = ms_since(start);
+  return result;
+}
+
+std::vector<int> decode_instruction(const JointModel& model, const Tensor& slv, int max_tokens) {
+  const Var slv_batch = as_batch_of_one(slv);
+  const std::vector<Var> steer = model.shared_latent().language_inputs(slv_batch);
+  RwkvState state = model.rwkv().initial_state(1);
+  std::vector<int> out;
+  int token = kEndOfText;
+  for (int i = 0; i < max_tokens; ++i) {
+    const Tensor logits = model.rwkv().forward({{token}}, steer, &state).value();
+    Index best = 0;
+    logits.data.maxCoeff(&best);
+    token = static_cast<int>(best);
+    if (token == kEndOfText) break;
+    out.push_back(token);
+  }
+  return out;
+}
+
+}  // namespace slv

@@ -1,0 +1,47 @@
+// Error regression (the paper's §III-B): before a task starts, search the SLV
+// that best explains the first camera frame and the instruction, with every
+// weight fixed:
+//
+//   L_ER = mean((p_enc(0) - p_dec(1))^2) + L_dsc(instruction | slv)
+//
+// p_enc(0): the attention points the encoders extract from the first frame;
+// p_dec(1): the points the first SATrRNN step predicts from that frame, the
+// initial joints and the SLV; L_dsc: the RWKV's reconstruction loss of the
+// instruction under the SLV. The SLV starts at zero and takes `iterations`
+// RAdam steps. Only the SLV gets a gradient: every weight is frozen for the
+// duration, so no op computes a weight gradient.
+#pragma once
+
+#include <vector>
+
+#include "slv/joint_model.h"
+
+namespace slv {
+
+struct ErOptions {
+  int iterations = 10;  // the paper's value
+  double learning_rate = 0.1;
+  int max_decoded_tokens = 32;  // bound on the greedy decoding of the result
+};
+
+struct ErInput {
+  Tensor image, mask_b, mask_c;  // [3, S, S], normalised
+  Tensor joints;                 // [joints], normalised
+  std::vector<int> instruction;  // token ids, without BOS/EOS
+};
+
+struct ErResult {
+  Tensor slv;                                        // [dim]
+  std::vector<float> losses;                         // L_ER before each update, then after the last
+  std::vector<float> point_losses, language_losses;  // its two terms, likewise
+  Tensor encoded_points;                             // p_enc(0) [6, 2] in [0, 1]
+  std::vector<int> decoded;  // the instruction read back from the SLV (greedy)
+  double encode_ms = 0, regress_ms = 0, decode_ms = 0;
+};
+
+ErResult error_regression(const JointModel& model, const ErInput& input, const ErOptions& options);
+
+// Greedy RWKV decoding from BOS under `slv` [dim] until EOS or `max_tokens`.
+std::vector<int> decode_instruction(const JointModel& model, const Tensor& slv, int max_tokens);
+
+}  // namespace slv

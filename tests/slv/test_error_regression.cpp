@@ -1,0 +1,82 @@
+// Error regression: only the SLV moves, the loss it minimises falls, and the
+// decoded instruction is the greedy continuation of the steered RWKV.
+#include <gtest/gtest.h>
+
+#include "slv/error_regression.h"
+
+namespace slv {
+namespace {
+
+struct Fixture {
+  JointConfig config;
+  Rng rng{21};
+  std::unique_ptr<JointModel> model;
+  ErInput input;
+  Fixture() {
+    config.rwkv = RwkvConfig{2, 16, 32, 0};
+    model = std::make_unique<JointModel>(config, rng);
+    // Give the per-block projections weight so the SLV reaches the RWKV.
+    for (Parameter* p : model->parameters().all("slv.language_block."))
+      p->value() = normal(p->value().shape, 0.3f, rng);
+    input.image = uniform({3, 64, 64}, 0.1f, 0.9f, rng);
+    input.mask_b = uniform({3, 64, 64}, 0.1f, 0.9f, rng);
+    input.mask_c = uniform({3, 64, 64}, 0.1f, 0.9f, rng);
+    input.joints = uniform({8}, 0.1f, 0.9f, rng);
+    input.instruction = {4, 11, 7, 29};
+  }
+};
+
+TEST(ErrorRegression, MovesOnlyTheSlvAndLowersItsLoss) {
+  Fixture f;
+  f.model->parameters().set_frozen("rwkv.", true);  // as in joint training: only the RWKV frozen
+  const std::map<std::string, Tensor> before = f.model->parameters().values();
+  ErOptions options;
+  const ErResult r = error_regression(*f.model, f.input, options);
+  ASSERT_EQ(r.losses.size(), 11u);  // before each of the 10 updates, and after the last
+  EXPECT_LT(r.losses.back(), r.losses.front());
+  EXPECT_NEAR(r.losses[3], r.point_losses[3] + r.language_losses[3], 1e-5f);
+  EXPECT_GT(r.slv.data.abs().maxCoeff(), 0.0f);
+  EXPECT_EQ(r.encoded_points.shape, (Shape{6, 2}));
+  for (Parameter* p : f.model->parameters().all()) {
+    EXPECT_FALSE(p->var().has_grad()) << p->name() << " got a weight gradient";
+    EXPECT_TRUE((p->value().data == before.at(p->name()).data).all()) << p->name() << " changed";
+    EXPECT_EQ(p->frozen(), p->name().rfind("rwkv.", 0) == 0) << p->name() << " flag not restored";
+  }
+}
+
+TEST(ErrorRegression, ZeroIterationsLeavesTheSlvAtZero) {
+  Fixture f;
+  ErOptions options;
+  options.iterations = 0;
+  const ErResult r = error_regression(*f.model, f.input, options);
+  EXPECT_EQ(r.losses.size(), 1u);
+  EXPECT_TRUE((r.slv.data == 0.0f).all());
+}
+
+TEST(ErrorRegression, RejectsInputsOfTheWrongSize) {
+  Fixture f;
+  f.input.joints = Tensor({7});
+  EXPECT_THROW(error_regression(*f.model, f.input, ErOptions{}), std::invalid_argument);
+}
+
+TEST(ErrorRegression, DecodingIsTheGreedyContinuationOfTheSteeredModel) {
+  Fixture f;
+  const Tensor slv = normal({5}, 1.0f, f.rng);
+  const std::vector<int> decoded = decode_instruction(*f.model, slv, 6);
+  // Recompute greedily with whole-prefix (sentence mode) forwards.
+  const Var steer_slv(Tensor({1, 5}, slv.data));
+  const auto steer = f.model->shared_latent().language_inputs(steer_slv);
+  std::vector<int> prefix = {kEndOfText}, expected;
+  for (int i = 0; i < 6; ++i) {
+    const Tensor logits = f.model->rwkv().forward({prefix}, steer).value();
+    Index best = 0;
+    logits.data.tail(32).maxCoeff(&best);
+    if (best == kEndOfText) break;
+    expected.push_back(static_cast<int>(best));
+    prefix.push_back(static_cast<int>(best));
+  }
+  EXPECT_EQ(decoded, expected);
+}
+
+}  // namespace
+}  // namespace slv
