@@ -22,6 +22,7 @@ add_library(slv_model
   slv/shared_latent.cpp
   slv/joint_model.cpp
   slv/error_regression.cpp
+  train/trainer.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

@@ -2,14 +2,15 @@ include(GoogleTest)
 
 # One test binary per area; each is registered with CTest test by test.
 function(slv_add_test name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE slv_model GTest::gtest GTest::gmock GTest::gtest_main)
+  add_executable(${name} ${ARGN} ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp)
+  target_link_libraries(${name} PRIVATE slv_model GTest::gtest GTest::gmock)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 slv_add_test(test_autodiff
   autodiff/test_tape.cpp
+  autodiff/test_threads.cpp
   autodiff/reference_ops.cpp
   autodiff/gradcheck.cpp
   autodiff/test_gradcheck.cpp
@@ -30,4 +31,5 @@ slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
+slv_add_test(test_trainer train/test_trainer.cpp)
 

@@ -65,14 +65,15 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
     throw std::invalid_argument("batch parts disagree on the number of sequences");
   }
   const Shape frame{b * steps, 3, size, size};
-  const Var images(batch.images);
+  const Var images(batch.images), joints(batch.joints);
+  const Tensor& input_images = batch.input_images.numel() ? batch.input_images : batch.images;
+  const Tensor& input_joints = batch.input_joints.numel() ? batch.input_joints : batch.joints;
   const Encoded enc =
-      satrrnn_.encode(ops::reshape(images, frame), Var(Tensor(frame, batch.masks_b.data)),
+      satrrnn_.encode(Var(Tensor(frame, input_images.data)), Var(Tensor(frame, batch.masks_b.data)),
                       Var(Tensor(frame, batch.masks_c.data)));
-  const Var joints(batch.joints);
-  const Var attended =
-      ops::reshape(satrrnn_.attend(enc.points, ops::reshape(joints, {b * steps, c.joints})),
-                   {b, steps, c.tokens() * c.token_width});
+  const Var attended = ops::reshape(
+      satrrnn_.attend(enc.points, Var(Tensor({b * steps, c.joints}, input_joints.data))),
+      {b, steps, c.tokens() * c.token_width});
   // The LSTM runs over frames 0..T-2 with the SLV's context at every step.
   const Var context = shared_.motion_context(slv);
   std::vector<ops::LstmState> state = satrrnn_.initial_state(b);

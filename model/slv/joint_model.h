@@ -27,6 +27,9 @@ struct JointConfig {
 struct SequenceBatch {
   Tensor images, masks_b, masks_c;             // [B, T, 3, S, S]
   Tensor joints;                               // [B, T, joints]
+  // Noisy copies fed to the model as inputs while `images` and `joints` stay
+  // the targets (training augmentation); empty means the clean ones.
+  Tensor input_images, input_joints;
   std::vector<Index> lengths;                  // valid frames of each sequence, >= 2
   std::vector<std::vector<int>> instructions;  // token ids of each sequence's instruction
 };

@@ -1,0 +1,185 @@
+#include "train/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "io/safetensors.h"
+
+namespace slv {
+namespace {
+
+// Freezes the RWKV and lists what trains: the model's other weights, then the SLVs.
+std::vector<Parameter*> joint_training_parameters(ParameterStore& store, Parameter* slvs) {
+  store.set_frozen("rwkv.", true);
+  std::vector<Parameter*> out;
+  for (Parameter* p : store.all()) {
+    if (!p->frozen()) out.push_back(p);
+  }
+  out.push_back(slvs);
+  return out;
+}
+
+void add_noise(Tensor& t, float stddev, Rng& rng) {
+  if (stddev <= 0) return;
+  std::normal_distribution<float> noise(0.0f, stddev);
+  for (Index i = 0; i < t.numel(); ++i) t.data[i] += noise(rng);
+}
+
+// Copies sequence `from` [T, rest...] into row `row` of a [B, T_max, rest...] tensor.
+void place(const Tensor& from, Tensor& into, Index row) {
+  const Index per_row = into.numel() / into.shape[0];
+  into.data.segment(row * per_row, from.numel()) = from.data;
+}
+
+}  // namespace
+
+Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options)
+    : model_(model),
+      data_(std::move(data)),
+      options_(options),
+      slvs_("slv.table", Tensor({static_cast<Index>(data_.size()), model.config().slv.dim})),
+      trained_(joint_training_parameters(model.parameters(), &slvs_)),
+      optimiser_(trained_, RAdamOptions{options.learning_rate}),
+      rng_(options.seed) {
+  if (data_.empty()) throw std::invalid_argument("no training sequences");
+  if (options.batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+  for (const TrainingSequence& s : data_) {
+    if (s.instructions.empty())
+      throw std::invalid_argument("a training sequence has no instruction");
+    if (s.images.rank() != 4 || s.images.shape[0] < 2)
+      throw std::invalid_argument("a sequence needs >= 2 frames");
+  }
+}
+
+SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_rows) {
+  const Index b = static_cast<Index>(members.size());
+  Index steps = 0;
+  for (size_t m : members) steps = std::max(steps, data_[m].images.shape[0]);
+  const Shape& frame = data_[members[0]].images.shape;
+  const Shape images{b, steps, frame[1], frame[2], frame[3]};
+  SequenceBatch batch{Tensor(images),
+                      Tensor(images),
+                      Tensor(images),
+                      Tensor({b, steps, data_[members[0]].joints.shape[1]}),
+                      Tensor(),
+                      Tensor(),
+                      {},
+                      {}};
+  std::vector<int> rows;
+  for (Index i = 0; i < b; ++i) {
+    const TrainingSequence& s = data_[members[i]];
+    place(s.images, batch.images, i);
+    place(s.masks_b, batch.masks_b, i);
+    place(s.masks_c, batch.masks_c, i);
+    place(s.joints, batch.joints, i);
+    batch.lengths.push_back(s.images.shape[0]);
+    std::uniform_int_distribution<size_t> pick(0, s.instructions.size() - 1);
+    batch.instructions.push_back(s.instructions[pick(rng_)]);
+    rows.push_back(static_cast<int>(members[i]));
+  }
+  batch.input_images = batch.images;
+  batch.input_joints = batch.joints;
+  add_noise(batch.input_images, options_.image_noise, rng_);
+  add_noise(batch.input_joints, options_.joint_noise, rng_);
+  *slv_rows = ops::embedding(slvs_.var(), rows);
+  return batch;
+}
+
+EpochStats Trainer::run_epoch() {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<size_t> order(data_.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng_);
+  EpochStats stats;
+  for (size_t first = 0; first < order.size(); first += options_.batch_size) {
+    const std::vector<size_t> members(
+        order.begin() + first, order.begin() + std::min(order.size(), first + options_.batch_size));
+    Tape tape;
+    Losses l;
+    {
+      Recording on(tape);
+      Var slv_rows;
+      const SequenceBatch batch = make_batch(members, &slv_rows);
+      l = model_.losses(batch, slv_rows);
+    }
+    tape.backward(l.total);
+    optimiser_.step();
+    optimiser_.zero_grad();
+    stats.total += l.total.value().data[0];
+    stats.joint += l.joint.value().data[0];
+    stats.image += l.image.value().data[0];
+    stats.point += l.point.value().data[0];
+    stats.language += l.language.value().data[0];
+    ++stats.batches;
+  }
+  for (double* v : {&stats.total, &stats.joint, &stats.image, &stats.point, &stats.language})
+    *v /= stats.batches;
+  stats.epoch = ++epoch_;
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return stats;
+}
+
+void Trainer::save_checkpoint(const std::string& path) const {
+  std::map<std::string, Tensor> tensors;
+  for (size_t i = 0; i < trained_.size(); ++i) {
+    const Parameter* p = trained_[i];
+    tensors.emplace("param." + p->name(), p->value());
+    const RAdam::State& s = optimiser_.state(i);
+    if (s.step > 0) {
+      tensors.emplace("radam.m." + p->name(), s.m);
+      tensors.emplace("radam.v." + p->name(), s.v);
+      tensors.emplace("radam.step." + p->name(), Tensor::of({1}, {static_cast<float>(s.step)}));
+    }
+  }
+  std::ostringstream rng_state;
+  rng_state << rng_;
+  save_safetensors(path, tensors,
+                   {{"epoch", std::to_string(epoch_)},
+                    {"optimiser_steps", std::to_string(optimiser_.steps())},
+                    {"rng", rng_state.str()}},
+                   DType::F32);
+}
+
+void Trainer::load_checkpoint(const std::string& path) {
+  const SafetensorsFile file = load_safetensors(path);
+  auto tensor = [&](const std::string& name) -> const Tensor& {
+    auto it = file.tensors.find(name);
+    if (it == file.tensors.end())
+      throw std::runtime_error(path + ": checkpoint lacks '" + name + "'");
+    return it->second;
+  };
+  for (size_t i = 0; i < trained_.size(); ++i) {
+    Parameter* p = trained_[i];
+    const Tensor& value = tensor("param." + p->name());
+    if (value.shape != p->value().shape) {
+      throw std::runtime_error(path + ": '" + p->name() + "' has shape " + to_string(value.shape) +
+                               ", the model needs " + to_string(p->value().shape));
+    }
+    p->value() = value;
+    RAdam::State s;
+    if (file.tensors.count("radam.m." + p->name())) {
+      s.m = tensor("radam.m." + p->name());
+      s.v = tensor("radam.v." + p->name());
+      s.step = static_cast<int64_t>(tensor("radam.step." + p->name()).data[0]);
+    } else {
+      s.m = Tensor(p->value().shape);
+      s.v = Tensor(p->value().shape);
+    }
+    optimiser_.set_state(i, std::move(s));
+  }
+  auto meta = [&](const std::string& key) {
+    auto it = file.metadata.find(key);
+    if (it == file.metadata.end())
+      throw std::runtime_error(path + ": checkpoint metadata lacks '" + key + "'");
+    return it->second;
+  };
+  epoch_ = std::stoi(meta("epoch"));
+  optimiser_.set_steps(std::stoll(meta("optimiser_steps")));
+  std::istringstream rng_state(meta("rng"));
+  rng_state >> rng_;
+}
+
+}  // namespace slv

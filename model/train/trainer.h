@@ -1,0 +1,68 @@
+// Joint training (§4.5): SATrRNN, the SLV connectors and one SLV per training
+// sequence learn together with RAdam while the RWKV stays frozen. Every step
+// draws a paraphrase of each sequence's instruction and adds Gaussian noise to
+// the input images and joints (targets stay clean); full BPTT over each
+// sequence, sequences batched and padded with masks.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "optim/radam.h"
+#include "slv/joint_model.h"
+
+namespace slv {
+
+// One demonstration, normalised: images and masked images [T, 3, S, S], joints [T, joints].
+struct TrainingSequence {
+  Tensor images, masks_b, masks_c;
+  Tensor joints;
+  std::vector<std::vector<int>> instructions;  // tokenised paraphrases of its task, at least one
+};
+
+struct TrainOptions {
+  int batch_size = 8;
+  double learning_rate = 1e-3;
+  float image_noise = 0.02f;  // std of the noise on input images (EIPL's value)
+  float joint_noise = 0.02f;  // std of the noise on normalised input joints
+  uint64_t seed = 0;
+};
+
+struct EpochStats {
+  int epoch = 0;  // 1-based number of the epoch just run
+  double total = 0, joint = 0, image = 0, point = 0,
+         language = 0;  // means over the epoch's batches
+  int batches = 0;
+  double seconds = 0;
+};
+
+class Trainer {
+ public:
+  // Freezes the RWKV; everything else in the model trains.
+  Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options);
+
+  EpochStats run_epoch();
+  int epochs_done() const { return epoch_; }
+  // The learned SLVs, one row per training sequence [N, dim].
+  const Tensor& slvs() const { return slvs_.value(); }
+
+  // Everything needed to continue bit for bit: weights, SLVs, optimiser
+  // state, epoch and random state (a safetensors file).
+  void save_checkpoint(const std::string& path) const;
+  void load_checkpoint(const std::string& path);
+
+ private:
+  SequenceBatch make_batch(const std::vector<size_t>& members, Var* slv_rows);
+
+  JointModel& model_;
+  std::vector<TrainingSequence> data_;
+  TrainOptions options_;
+  Parameter slvs_;
+  std::vector<Parameter*> trained_;  // the model's trainable weights, then the SLVs
+  RAdam optimiser_;
+  Rng rng_;
+  int epoch_ = 0;
+};
+
+}  // namespace slv

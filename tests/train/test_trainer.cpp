@@ -1,0 +1,98 @@
+// Joint training: the losses fall, the RWKV stays put, and a run resumed from
+// a checkpoint continues exactly as the uninterrupted run.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "train/trainer.h"
+
+namespace slv {
+namespace {
+
+JointConfig small_config() {
+  JointConfig c;
+  c.rwkv = RwkvConfig{2, 16, 32, 0};
+  return c;
+}
+
+// A bright square that slides right over a dark background, with a joint
+// vector that follows it: learnable structure for a short run.
+std::vector<TrainingSequence> sliding_squares(Rng& rng) {
+  std::vector<TrainingSequence> data;
+  for (int seq = 0; seq < 3; ++seq) {
+    const Index frames = 5, s = 64;
+    TrainingSequence t{
+        Tensor::full({frames, 3, s, s}, 0.1f), Tensor(), Tensor(), Tensor({frames, 8}), {}};
+    for (Index f = 0; f < frames; ++f) {
+      const Index x0 = 8 + 8 * f + 4 * seq, y0 = 20 + 6 * seq;
+      for (Index y = y0; y < y0 + 12; ++y)
+        for (Index x = x0; x < x0 + 12; ++x) t.images.data[((f * 3 + seq) * s + y) * s + x] = 0.9f;
+      t.joints.data.segment(f * 8, 8).setConstant(0.1f + 0.1f * f + 0.05f * seq);
+    }
+    t.masks_b = t.images;
+    t.masks_c = t.images;
+    t.instructions = {{3 + seq, 10, 11}, {3 + seq, 12}};
+    data.push_back(std::move(t));
+  }
+  (void)rng;
+  return data;
+}
+
+TEST(Trainer, ShortTrainingLowersTheLossAndLeavesTheRwkvAlone) {
+  Rng rng(1);
+  JointModel model(small_config(), rng);
+  const std::map<std::string, Tensor> before = model.parameters().values();
+  TrainOptions options;
+  options.batch_size = 2;
+  options.learning_rate = 3e-3;
+  Trainer trainer(model, sliding_squares(rng), options);
+  const EpochStats first = trainer.run_epoch();
+  EpochStats last;
+  for (int e = 0; e < 14; ++e) last = trainer.run_epoch();
+  EXPECT_EQ(last.epoch, 15);
+  EXPECT_EQ(last.batches, 2);
+  EXPECT_LT(last.total, 0.5 * first.total);
+  EXPECT_LT(last.joint, 0.5 * first.joint);
+  for (Parameter* p : model.parameters().all("rwkv.")) {
+    EXPECT_TRUE((p->value().data == before.at(p->name()).data).all()) << p->name();
+  }
+  EXPECT_GT(trainer.slvs().data.abs().maxCoeff(), 0.0f);  // the SLVs learn too
+}
+
+TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
+  const std::string path = testing::TempDir() + "/trainer_checkpoint.safetensors";
+  TrainOptions options;
+  options.batch_size = 2;
+  options.seed = 42;
+  Rng data_rng(5);
+  const auto data = sliding_squares(data_rng);
+
+  Rng rng_a(1);
+  JointModel a(small_config(), rng_a);
+  Trainer straight(a, data, options);
+  straight.run_epoch();
+  straight.save_checkpoint(path);
+  straight.run_epoch();
+  const EpochStats expected = straight.run_epoch();
+
+  Rng rng_b(999);  // a different initialisation: the checkpoint must overwrite it
+  JointModel b(small_config(), rng_b);
+  Trainer resumed(b, data, options);
+  // The RWKV is not in a joint checkpoint (it is frozen); copy it as a bundle would.
+  for (Parameter* p : b.parameters().all("rwkv."))
+    p->value() = a.parameters().at(p->name()).value();
+  resumed.load_checkpoint(path);
+  EXPECT_EQ(resumed.epochs_done(), 1);
+  resumed.run_epoch();
+  const EpochStats got = resumed.run_epoch();
+  EXPECT_EQ(got.epoch, expected.epoch);
+  EXPECT_EQ(got.total, expected.total);
+  EXPECT_TRUE((resumed.slvs().data == straight.slvs().data).all());
+  for (Parameter* p : a.parameters().all()) {
+    EXPECT_TRUE((p->value().data == b.parameters().at(p->name()).value().data).all()) << p->name();
+  }
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace slv
