@@ -23,6 +23,8 @@ add_library(slv_model
   slv/joint_model.cpp
   slv/error_regression.cpp
   train/trainer.cpp
+  train/lm_trainer.cpp
+  rwkv/sentences.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

@@ -39,20 +39,9 @@ JointModel::JointModel(const JointConfig& config, Rng& rng)
 
 Var JointModel::language_loss(const std::vector<std::vector<int>>& instructions,
                               const Var& slv) const {
-  size_t longest = 0;
-  for (const auto& s : instructions) longest = std::max(longest, s.size());
-  // Inputs BOS + s padded with EOS; targets s + EOS padded with -1 (ignored).
-  std::vector<std::vector<int>> inputs;
-  std::vector<int> targets;
-  for (const auto& s : instructions) {
-    std::vector<int> in(longest + 1, kEndOfText);
-    std::copy(s.begin(), s.end(), in.begin() + 1);
-    inputs.push_back(in);
-    for (size_t t = 0; t <= longest; ++t)
-      targets.push_back(t < s.size() ? s[t] : t == s.size() ? kEndOfText : -1);
-  }
-  const Var logits = rwkv_.forward(inputs, shared_.language_inputs(slv));
-  return ops::cross_entropy(logits, targets);
+  const FramedSentences framed = frame_sentences(instructions);
+  return ops::cross_entropy(rwkv_.forward(framed.inputs, shared_.language_inputs(slv)),
+                            framed.targets);
 }
 
 Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {

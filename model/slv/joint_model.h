@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rwkv/rwkv.h"
+#include "rwkv/sentences.h"
 #include "satrrnn/satrrnn.h"
 #include "slv/shared_latent.h"
 
@@ -25,8 +26,8 @@ struct JointConfig {
 
 // B demonstrations padded to T frames; images and joints normalised to [0.1, 0.9].
 struct SequenceBatch {
-  Tensor images, masks_b, masks_c;             // [B, T, 3, S, S]
-  Tensor joints;                               // [B, T, joints]
+  Tensor images, masks_b, masks_c;  // [B, T, 3, S, S]
+  Tensor joints;                    // [B, T, joints]
   // Noisy copies fed to the model as inputs while `images` and `joints` stay
   // the targets (training augmentation); empty means the clean ones.
   Tensor input_images, input_joints;
@@ -46,10 +47,6 @@ struct StepOutput {
   Var encoded_points;  // the points extracted from this frame [B, 6, 2]
   Var image;           // next image [B, 3, S, S], only when asked for
 };
-
-// The language model reads BOS + instruction and predicts instruction + EOS;
-// GPT-NeoX's <|endoftext|> (id 0) serves as both, as in RWKV-4's training.
-constexpr int kEndOfText = 0;
 
 class JointModel {
  public:

@@ -1,0 +1,83 @@
+#include "train/lm_trainer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "rwkv/sentences.h"
+
+namespace slv {
+namespace {
+
+std::vector<Parameter*> unfrozen(ParameterStore& store, const std::string& prefix) {
+  store.set_frozen(prefix, false);
+  return store.all(prefix);
+}
+
+// Mean cross-entropy of one batch and the number of tokens it counts.
+std::pair<Var, Index> batch_loss(const Rwkv& rwkv, const std::vector<std::vector<int>>& batch) {
+  const FramedSentences framed = frame_sentences(batch);
+  Index counted = 0;
+  for (int t : framed.targets) counted += t >= 0;
+  return {ops::cross_entropy(rwkv.forward(framed.inputs), framed.targets), counted};
+}
+
+}  // namespace
+
+LmTrainer::LmTrainer(ParameterStore& store, const Rwkv& rwkv,
+                     std::vector<std::vector<int>> sentences, LmOptions options)
+    : rwkv_(rwkv),
+      sentences_(std::move(sentences)),
+      options_(options),
+      optimiser_(unfrozen(store, rwkv.prefix()), RAdamOptions{options.learning_rate}),
+      rng_(options.seed) {
+  if (sentences_.empty())
+    throw std::invalid_argument("no sentences to train the language model on");
+  if (options.batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+}
+
+double LmTrainer::run_epoch() {
+  std::vector<size_t> order(sentences_.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng_);
+  double weighted = 0;
+  Index tokens = 0;
+  for (size_t first = 0; first < order.size(); first += options_.batch_size) {
+    std::vector<std::vector<int>> batch;
+    for (size_t i = first; i < std::min(order.size(), first + options_.batch_size); ++i) {
+      batch.push_back(sentences_[order[i]]);
+    }
+    Tape tape;
+    std::pair<Var, Index> loss;
+    {
+      Recording on(tape);
+      loss = batch_loss(rwkv_, batch);
+    }
+    tape.backward(loss.first);
+    optimiser_.step();
+    optimiser_.zero_grad();
+    weighted += loss.first.value().data[0] * loss.second;
+    tokens += loss.second;
+  }
+  ++epoch_;
+  return weighted / std::max<Index>(tokens, 1);
+}
+
+double perplexity(const Rwkv& rwkv, const std::vector<std::vector<int>>& sentences,
+                  int batch_size) {
+  double weighted = 0;
+  Index tokens = 0;
+  for (size_t first = 0; first < sentences.size(); first += batch_size) {
+    const std::vector<std::vector<int>> batch(
+        sentences.begin() + first,
+        sentences.begin() + std::min(sentences.size(), first + batch_size));
+    const auto [loss, counted] = batch_loss(rwkv, batch);
+    weighted += static_cast<double>(loss.value().data[0]) * counted;
+    tokens += counted;
+  }
+  if (tokens == 0) throw std::invalid_argument("perplexity of an empty set of sentences");
+  return std::exp(weighted / tokens);
+}
+
+}  // namespace slv

@@ -1,0 +1,42 @@
+// Pretraining the RWKV alone on tokenised sentences (the instruction corpus
+// and any text the user adds), before it is frozen for joint training. Each
+// sentence is framed BOS + sentence -> sentence + EOS (rwkv/sentences.h).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "optim/radam.h"
+#include "rwkv/rwkv.h"
+
+namespace slv {
+
+struct LmOptions {
+  int batch_size = 16;
+  double learning_rate = 1e-3;
+  uint64_t seed = 0;
+};
+
+class LmTrainer {
+ public:
+  // Trains every parameter of `rwkv` (those under its prefix in `store`).
+  LmTrainer(ParameterStore& store, const Rwkv& rwkv, std::vector<std::vector<int>> sentences,
+            LmOptions options);
+  // One pass over the shuffled sentences; returns the mean token cross-entropy.
+  double run_epoch();
+  int epochs_done() const { return epoch_; }
+
+ private:
+  const Rwkv& rwkv_;
+  std::vector<std::vector<int>> sentences_;
+  LmOptions options_;
+  RAdam optimiser_;
+  Rng rng_;
+  int epoch_ = 0;
+};
+
+// exp(mean cross-entropy per predicted token, EOS included) of `sentences`.
+double perplexity(const Rwkv& rwkv, const std::vector<std::vector<int>>& sentences,
+                  int batch_size = 32);
+
+}  // namespace slv
