@@ -14,6 +14,11 @@ add_library(slv_model
   autodiff/ops_loss.cpp
   optim/radam.cpp
   io/safetensors.cpp
+  text/unicode.cpp
+  text/pretokenize.cpp
+  text/added_tokens.cpp
+  text/tokenizer.cpp
+  text/bpe_train.cpp
   nn/parameters.cpp
   rwkv/rwkv.cpp
   rwkv/checkpoint.cpp

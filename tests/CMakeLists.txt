@@ -29,6 +29,8 @@ slv_add_test(test_autodiff
 
 slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
+slv_add_test(test_tokenizer text/test_tokenizer.cpp)
+target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/text/fixtures")
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
 slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)

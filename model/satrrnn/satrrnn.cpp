@@ -52,10 +52,14 @@ Satrrnn::Satrrnn(ParameterStore& store, const SatrrnnConfig& c, Rng& rng, const 
                         slope, rng);
 }
 
-Encoded Satrrnn::encode(const Var& image, const Var& mask_b, const Var& mask_c) const {
+Var Satrrnn::extract_points(const Var& mask_b, const Var& mask_c) const {
   const Var b = ops::spatial_softmax(run(point_encoders_[0], mask_b), config_.temperature);
   const Var c = ops::spatial_softmax(run(point_encoders_[1], mask_c), config_.temperature);
-  return {run(image_encoder_, image), ops::concat({b, c}, 1)};
+  return ops::concat({b, c}, 1);
+}
+
+Var Satrrnn::extract_features(const Var& image) const {
+  return run(image_encoder_, image);
 }
 
 Var Satrrnn::attend(const Var& points, const Var& joints) const {

@@ -21,18 +21,18 @@
 
 namespace slv {
 
-struct Encoded {
-  Var features;  // [N, 6, 58, 58]
-  Var points;    // [N, 6, 2]: encoder (i-b)'s 3 points, then (i-c)'s
-};
-
 class Satrrnn {
  public:
   Satrrnn(ParameterStore& store, const SatrrnnConfig& config, Rng& rng,
           const std::string& prefix = "satrrnn.");
   const SatrrnnConfig& config() const { return config_; }
 
-  Encoded encode(const Var& image, const Var& mask_b, const Var& mask_c) const;
+  // (i-b/c): the attention points of two masked images, [N, 6, 2] in [0, 1]:
+  // encoder (i-b)'s 3 points, then (i-c)'s.
+  Var extract_points(const Var& mask_b, const Var& mask_c) const;
+  // (i-a): the feature map [N, 6, 58, 58]; only the image decoder reads it, so
+  // a step that predicts no image skips it.
+  Var extract_features(const Var& image) const;
   Var attend(const Var& points, const Var& joints) const;
   Var recur(const Var& attended, const Var& context, std::vector<ops::LstmState>& state) const;
   Var predict_points(const Var& h) const;  // [N, 6, 2]

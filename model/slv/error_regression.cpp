@@ -55,12 +55,13 @@ ErResult error_regression(const JointModel& model, const ErInput& input, const E
   FrozenWeights frozen(const_cast<JointModel&>(model).parameters());
   ErResult result;
 
-  // The encoders and the transformer do not depend on the SLV: run them once.
+  // The point encoders and the transformer do not depend on the SLV: run them
+  // once. The image encoder feeds only the image decoder, which the ER skips.
   auto start = std::chrono::steady_clock::now();
-  const Encoded enc = model.satrrnn().encode(
-      as_batch_of_one(input.image), as_batch_of_one(input.mask_b), as_batch_of_one(input.mask_c));
-  const Var attended = model.satrrnn().attend(enc.points, as_batch_of_one(input.joints));
-  result.encoded_points = Tensor({c.points(), 2}, enc.points.value().data);
+  const Var points =
+      model.satrrnn().extract_points(as_batch_of_one(input.mask_b), as_batch_of_one(input.mask_c));
+  const Var attended = model.satrrnn().attend(points, as_batch_of_one(input.joints));
+  result.encoded_points = Tensor({c.points(), 2}, points.value().data);
   result.encode_ms = ms_since(start);
 
   start = std::chrono::steady_clock::now();
@@ -78,7 +79,7 @@ ErResult error_regression(const JointModel& model, const ErInput& input, const E
       auto state = model.satrrnn().initial_state(1);
       const Var h =
           model.satrrnn().recur(attended, model.shared_latent().motion_context(slv.var()), state);
-      point_loss = ops::mse(model.satrrnn().predict_points(h), enc.points);
+      point_loss = ops::mse(model.satrrnn().predict_points(h), points);
       language_loss = model.language_loss({input.instruction}, slv.var());
       loss = ops::add(point_loss, language_loss);
     }

@@ -57,11 +57,11 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   const Var images(batch.images), joints(batch.joints);
   const Tensor& input_images = batch.input_images.numel() ? batch.input_images : batch.images;
   const Tensor& input_joints = batch.input_joints.numel() ? batch.input_joints : batch.joints;
-  const Encoded enc =
-      satrrnn_.encode(Var(Tensor(frame, input_images.data)), Var(Tensor(frame, batch.masks_b.data)),
-                      Var(Tensor(frame, batch.masks_c.data)));
+  const Var encoded_points = satrrnn_.extract_points(Var(Tensor(frame, batch.masks_b.data)),
+                                                     Var(Tensor(frame, batch.masks_c.data)));
+  const Var encoded_features = satrrnn_.extract_features(Var(Tensor(frame, input_images.data)));
   const Var attended = ops::reshape(
-      satrrnn_.attend(enc.points, Var(Tensor({b * steps, c.joints}, input_joints.data))),
+      satrrnn_.attend(encoded_points, Var(Tensor({b * steps, c.joints}, input_joints.data))),
       {b, steps, c.tokens() * c.token_width});
   // The LSTM runs over frames 0..T-2 with the SLV's context at every step.
   const Var context = shared_.motion_context(slv);
@@ -74,9 +74,9 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   const Var h = ops::reshape(ops::concat(hidden, 1), {b * (steps - 1), c.lstm_hidden});
   const Var next_points = satrrnn_.predict_points(h);
   const Var next_joints = satrrnn_.predict_joints(h);
-  const Var points = ops::reshape(enc.points, {b, steps, c.points(), 2});
+  const Var points = ops::reshape(encoded_points, {b, steps, c.points(), 2});
   const Var features = ops::reshape(
-      enc.features, {b, steps, c.image_channels[2], c.feature_size(), c.feature_size()});
+      encoded_features, {b, steps, c.image_channels[2], c.feature_size(), c.feature_size()});
   const Var next_image = satrrnn_.decode(next_points, frames(features, 0, steps - 1));
 
   const Tensor joint_mask = target_mask(batch.lengths, steps, {c.joints});
@@ -98,11 +98,10 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
 StepOutput JointModel::step(const Var& image, const Var& mask_b, const Var& mask_c,
                             const Var& joints, const Var& slv, std::vector<ops::LstmState>& state,
                             bool predict_image) const {
-  const Encoded enc = satrrnn_.encode(image, mask_b, mask_c);
-  const Var h =
-      satrrnn_.recur(satrrnn_.attend(enc.points, joints), shared_.motion_context(slv), state);
-  StepOutput out{satrrnn_.predict_joints(h), satrrnn_.predict_points(h), enc.points, Var()};
-  if (predict_image) out.image = satrrnn_.decode(out.points, enc.features);
+  const Var points = satrrnn_.extract_points(mask_b, mask_c);
+  const Var h = satrrnn_.recur(satrrnn_.attend(points, joints), shared_.motion_context(slv), state);
+  StepOutput out{satrrnn_.predict_joints(h), satrrnn_.predict_points(h), points, Var()};
+  if (predict_image) out.image = satrrnn_.decode(out.points, satrrnn_.extract_features(image));
   return out;
 }
 

@@ -7,3 +7,4 @@ function(slv_add_fuzzer name)
 endfunction()
 
 slv_add_fuzzer(fuzz_safetensors fuzz_safetensors.cpp)
+slv_add_fuzzer(fuzz_tokenizer fuzz_tokenizer.cpp)

@@ -40,12 +40,12 @@ TEST(JointModel, StagesHaveTheShapesOfTableI) {
   Rng rng(1);
   JointModel model(c, rng);
   const Var image(random_frames({2, 3, 64, 64}, rng)), joints(random_frames({2, 8}, rng));
-  const Encoded enc = model.satrrnn().encode(image, image, image);
-  EXPECT_EQ(enc.features.shape(), (Shape{2, 6, 58, 58}));
-  EXPECT_EQ(enc.points.shape(), (Shape{2, 6, 2}));
-  EXPECT_GE(enc.points.value().data.minCoeff(), 0.0f);
-  EXPECT_LE(enc.points.value().data.maxCoeff(), 1.0f);
-  EXPECT_EQ(model.satrrnn().attend(enc.points, joints).shape(), (Shape{2, 140}));
+  const Var points = model.satrrnn().extract_points(image, image);
+  EXPECT_EQ(model.satrrnn().extract_features(image).shape(), (Shape{2, 6, 58, 58}));
+  EXPECT_EQ(points.shape(), (Shape{2, 6, 2}));
+  EXPECT_GE(points.value().data.minCoeff(), 0.0f);
+  EXPECT_LE(points.value().data.maxCoeff(), 1.0f);
+  EXPECT_EQ(model.satrrnn().attend(points, joints).shape(), (Shape{2, 140}));
   auto state = model.satrrnn().initial_state(2);
   const StepOutput out = model.step(image, image, image, joints, Var(Tensor({2, 5})), state, true);
   EXPECT_EQ(out.joints.shape(), (Shape{2, 8}));
