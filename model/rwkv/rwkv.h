@@ -22,10 +22,13 @@
 
 namespace slv {
 
+// The defaults are the size of the shipped model's language model, which the
+// project pretrains on its own instruction corpus; RWKV-4-Pile-169M is
+// {12, 768, 50277}.
 struct RwkvConfig {
-  int n_layer = 2;
-  int n_embd = 64;
-  int vocab = 256;
+  int n_layer = 4;
+  int n_embd = 128;
+  int vocab = 1024;
   int ffn = 0;  // channel-mix width; 0 means 4 * n_embd as in RWKV-4
   int ffn_width() const { return ffn > 0 ? ffn : 4 * n_embd; }
 };
