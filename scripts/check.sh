@@ -2,8 +2,9 @@
 # The project's test command: installs the dependencies, builds everything in
 # Release (build/) and runs all tests, then builds the tests again with
 # AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/) and runs them.
-#   scripts/check.sh           both passes
-#   scripts/check.sh --fast    the Release pass only
+#   scripts/check.sh             both passes
+#   scripts/check.sh --fast      the Release pass only
+#   scripts/check.sh --learning  the Release build, then only the learning proof
 set -eu
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
@@ -13,7 +14,10 @@ scripts/install-deps.sh
 echo "== Release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$jobs"
-ctest --test-dir build --output-on-failure -j "$jobs"
+if [ "${1:-}" = "--learning" ]; then
+  exec ctest --test-dir build --output-on-failure -L learning
+fi
+ctest --test-dir build --output-on-failure -j "$jobs" -LE learning
 
 if [ "${1:-}" = "--fast" ]; then exit 0; fi
 
@@ -21,4 +25,4 @@ echo "== ASan + UBSan build and tests"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLV_SANITIZE=ON -DSLV_BENCH=OFF
 cmake --build build-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir build-asan --output-on-failure -j "$jobs"
+  ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE learning

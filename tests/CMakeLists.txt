@@ -34,4 +34,8 @@ target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CUR
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
 slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)
-
+# The learning proof trains a small model end to end (about 30 s): label
+# "learning", run by `scripts/check.sh --learning`.
+add_executable(test_learning slv/test_learning.cpp test_main.cpp)
+target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
+gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)

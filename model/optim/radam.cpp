@@ -49,6 +49,7 @@ RAdam::RAdam(std::vector<Parameter*> params, RAdamOptions options)
       throw std::invalid_argument("RAdam: repeated parameter " + p->name());
     const Shape& shape = p->value().shape;
     states_.push_back(State{0, Tensor(shape), Tensor(shape)});
+    lr_scales_.push_back(1.0);
   }
 }
 
@@ -82,6 +83,7 @@ void RAdam::step() {
       update_moments(s, grad.data, b1, one_minus_b1, b2, one_minus_b2);
     }
 
+    const double lr = options_.lr * lr_scales_[i];
     const int64_t t = ++s.step;
     const double td = static_cast<double>(t);
     const double bias1 = 1.0 - std::pow(beta1, td);
@@ -92,10 +94,10 @@ void RAdam::step() {
                                  ((rho_inf - 4.0) * (rho_inf - 2.0) * rho_t));
       // lr * r * l * m_hat with l = sqrt(bias2) / (sqrt(v) + eps): eps is added
       // to the uncorrected sqrt(v), as in PyTorch.
-      const float step_size = static_cast<float>(options_.lr * r * std::sqrt(bias2) / bias1);
+      const float step_size = static_cast<float>(lr * r * std::sqrt(bias2) / bias1);
       theta -= step_size * s.m.data / (s.v.data.unaryExpr(&exact_sqrt) + eps);
     } else {
-      theta -= static_cast<float>(options_.lr / bias1) * s.m.data;
+      theta -= static_cast<float>(lr / bias1) * s.m.data;
     }
   }
   ++steps_;
@@ -108,6 +110,11 @@ void RAdam::zero_grad() {
 void RAdam::set_steps(int64_t steps) {
   if (steps < 0) throw std::invalid_argument("RAdam: negative step count");
   steps_ = steps;
+}
+
+void RAdam::set_lr_scale(size_t i, double scale) {
+  if (!(scale > 0.0)) throw std::invalid_argument("RAdam: learning-rate scale must be positive");
+  lr_scales_.at(i) = scale;
 }
 
 void RAdam::set_lr(double lr) {

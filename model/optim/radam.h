@@ -59,6 +59,8 @@ class RAdam {
 
   const RAdamOptions& options() const { return options_; }
   void set_lr(double lr);  // for schedules
+  // Parameter i steps with lr * scale (PyTorch's per-group learning rates); 1 by default.
+  void set_lr_scale(size_t i, double scale);
 
   // Checkpoint access, indexed like the constructor's parameter list.
   const std::vector<Parameter*>& params() const { return params_; }
@@ -69,6 +71,7 @@ class RAdam {
  private:
   std::vector<Parameter*> params_;
   std::vector<State> states_;
+  std::vector<double> lr_scales_;
   RAdamOptions options_;
   int64_t steps_ = 0;
 };

@@ -45,6 +45,7 @@ Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOpt
       optimiser_(trained_, RAdamOptions{options.learning_rate}),
       rng_(options.seed) {
   if (data_.empty()) throw std::invalid_argument("no training sequences");
+  optimiser_.set_lr_scale(trained_.size() - 1, options.slv_learning_rate_scale);
   if (options.batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
   for (const TrainingSequence& s : data_) {
     if (s.instructions.empty())

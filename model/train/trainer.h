@@ -24,6 +24,10 @@ struct TrainingSequence {
 struct TrainOptions {
   int batch_size = 8;
   double learning_rate = 1e-3;
+  // The SLVs' learning rate as a multiple of learning_rate. The paper uses one
+  // rate for all; a larger one spreads the SLVs further apart in the same
+  // number of epochs (each SLV sees one gradient per epoch, a weight one per batch).
+  double slv_learning_rate_scale = 1.0;
   float image_noise = 0.02f;  // std of the noise on input images (EIPL's value)
   float joint_noise = 0.02f;  // std of the noise on normalised input joints
   uint64_t seed = 0;

@@ -409,4 +409,16 @@ TEST(RAdam, MinimisesQuadratic) {
 }
 
 }  // namespace
+TEST(RAdam, LearningRateScaleMultipliesOneParametersStep) {
+  Parameter a("a", Tensor::of({1}, {1.0f})), b("b", Tensor::of({1}, {1.0f}));
+  RAdam opt({&a, &b}, RAdamOptions{0.1});
+  opt.set_lr_scale(1, 3.0);
+  a.var().grad().data[0] = 2.0f;
+  b.var().grad().data[0] = 2.0f;
+  opt.step();  // unrectified first step: theta -= lr * scale * g
+  EXPECT_NEAR(a.value().data[0], 1.0f - 0.1f * 2.0f, 1e-6f);
+  EXPECT_NEAR(b.value().data[0], 1.0f - 0.3f * 2.0f, 1e-6f);
+  EXPECT_THROW(opt.set_lr_scale(0, 0.0), std::invalid_argument);
+}
+
 }  // namespace slv
