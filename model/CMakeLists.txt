@@ -14,6 +14,7 @@ add_library(slv_model
   autodiff/ops_loss.cpp
   optim/radam.cpp
   io/safetensors.cpp
+  io/sha256.cpp
   text/unicode.cpp
   text/pretokenize.cpp
   text/added_tokens.cpp
@@ -27,9 +28,17 @@ add_library(slv_model
   slv/shared_latent.cpp
   slv/joint_model.cpp
   slv/error_regression.cpp
+  bundle/config_json.cpp
+  bundle/bundle.cpp
   train/trainer.cpp
   train/lm_trainer.cpp
+  train/training_state.cpp
+  train/dataset.cpp
   rwkv/sentences.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+# The training pipeline's command line.
+add_executable(slv-train tools/slv_train.cpp tools/epochs.cpp tools/progress.cpp)
+target_link_libraries(slv-train PRIVATE slv_model)

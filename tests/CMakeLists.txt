@@ -28,14 +28,20 @@ slv_add_test(test_autodiff
 )
 
 slv_add_test(test_safetensors io/test_safetensors.cpp)
+slv_add_test(test_sha256 io/test_sha256.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 slv_add_test(test_tokenizer text/test_tokenizer.cpp)
 target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/text/fixtures")
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
 slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)
+slv_add_test(test_dataset train/test_dataset.cpp)
+slv_add_test(test_slv_train tools/test_slv_train.cpp)
+target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>")
+add_dependencies(test_slv_train slv-train)
 # The learning proof trains a small model end to end (about 30 s): label
 # "learning", run by `scripts/check.sh --learning`.
 add_executable(test_learning slv/test_learning.cpp test_main.cpp)
 target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
+slv_add_test(test_bundle bundle/test_bundle.cpp)

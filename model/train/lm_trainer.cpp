@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "rwkv/sentences.h"
+#include "train/training_state.h"
 
 namespace slv {
 namespace {
@@ -62,6 +63,14 @@ double LmTrainer::run_epoch() {
   }
   ++epoch_;
   return weighted / std::max<Index>(tokens, 1);
+}
+
+void LmTrainer::save_checkpoint(const std::string& path) const {
+  save_training_state(path, optimiser_, rng_, epoch_);
+}
+
+void LmTrainer::load_checkpoint(const std::string& path) {
+  epoch_ = load_training_state(path, optimiser_, rng_);
 }
 
 double perplexity(const Rwkv& rwkv, const std::vector<std::vector<int>>& sentences,

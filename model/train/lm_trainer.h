@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "optim/radam.h"
@@ -25,6 +26,11 @@ class LmTrainer {
   // One pass over the shuffled sentences; returns the mean token cross-entropy.
   double run_epoch();
   int epochs_done() const { return epoch_; }
+
+  // Everything needed to continue bit for bit: weights, optimiser state, epoch
+  // and random state, in a safetensors file laid out like Trainer's checkpoints.
+  void save_checkpoint(const std::string& path) const;
+  void load_checkpoint(const std::string& path);
 
  private:
   const Rwkv& rwkv_;

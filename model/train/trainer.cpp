@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 
-#include "io/safetensors.h"
+#include "train/training_state.h"
 
 namespace slv {
 namespace {
@@ -124,63 +123,11 @@ EpochStats Trainer::run_epoch() {
 }
 
 void Trainer::save_checkpoint(const std::string& path) const {
-  std::map<std::string, Tensor> tensors;
-  for (size_t i = 0; i < trained_.size(); ++i) {
-    const Parameter* p = trained_[i];
-    tensors.emplace("param." + p->name(), p->value());
-    const RAdam::State& s = optimiser_.state(i);
-    if (s.step > 0) {
-      tensors.emplace("radam.m." + p->name(), s.m);
-      tensors.emplace("radam.v." + p->name(), s.v);
-      tensors.emplace("radam.step." + p->name(), Tensor::of({1}, {static_cast<float>(s.step)}));
-    }
-  }
-  std::ostringstream rng_state;
-  rng_state << rng_;
-  save_safetensors(path, tensors,
-                   {{"epoch", std::to_string(epoch_)},
-                    {"optimiser_steps", std::to_string(optimiser_.steps())},
-                    {"rng", rng_state.str()}},
-                   DType::F32);
+  save_training_state(path, optimiser_, rng_, epoch_);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
-  const SafetensorsFile file = load_safetensors(path);
-  auto tensor = [&](const std::string& name) -> const Tensor& {
-    auto it = file.tensors.find(name);
-    if (it == file.tensors.end())
-      throw std::runtime_error(path + ": checkpoint lacks '" + name + "'");
-    return it->second;
-  };
-  for (size_t i = 0; i < trained_.size(); ++i) {
-    Parameter* p = trained_[i];
-    const Tensor& value = tensor("param." + p->name());
-    if (value.shape != p->value().shape) {
-      throw std::runtime_error(path + ": '" + p->name() + "' has shape " + to_string(value.shape) +
-                               ", the model needs " + to_string(p->value().shape));
-    }
-    p->value() = value;
-    RAdam::State s;
-    if (file.tensors.count("radam.m." + p->name())) {
-      s.m = tensor("radam.m." + p->name());
-      s.v = tensor("radam.v." + p->name());
-      s.step = static_cast<int64_t>(tensor("radam.step." + p->name()).data[0]);
-    } else {
-      s.m = Tensor(p->value().shape);
-      s.v = Tensor(p->value().shape);
-    }
-    optimiser_.set_state(i, std::move(s));
-  }
-  auto meta = [&](const std::string& key) {
-    auto it = file.metadata.find(key);
-    if (it == file.metadata.end())
-      throw std::runtime_error(path + ": checkpoint metadata lacks '" + key + "'");
-    return it->second;
-  };
-  epoch_ = std::stoi(meta("epoch"));
-  optimiser_.set_steps(std::stoll(meta("optimiser_steps")));
-  std::istringstream rng_state(meta("rng"));
-  rng_state >> rng_;
+  epoch_ = load_training_state(path, optimiser_, rng_);
 }
 
 }  // namespace slv

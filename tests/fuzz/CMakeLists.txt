@@ -8,3 +8,4 @@ endfunction()
 
 slv_add_fuzzer(fuzz_safetensors fuzz_safetensors.cpp)
 slv_add_fuzzer(fuzz_tokenizer fuzz_tokenizer.cpp)
+slv_add_fuzzer(fuzz_bundle_config fuzz_bundle_config.cpp)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "rwkv/sentences.h"
 #include "train/lm_trainer.h"
@@ -61,6 +62,35 @@ TEST(LmTrainer, TrainingOnARepetitiveCorpusCutsPerplexity) {
   EXPECT_LT(after, 2.0);
   EXPECT_LT(after, before / 5);
   EXPECT_NEAR(std::log(after), loss, 0.3);
+}
+
+TEST(LmTrainer, ResumingFromACheckpointContinuesBitForBit) {
+  const std::string path = testing::TempDir() + "/lm_checkpoint.safetensors";
+  const std::vector<std::vector<int>> corpus = {{3, 7, 10}, {4, 7, 11, 8}, {5, 12}, {3, 9}};
+  LmOptions options;
+  options.batch_size = 3;
+  options.seed = 7;
+  ParameterStore store_a;
+  Rng rng_a(1);
+  Rwkv a(store_a, RwkvConfig{1, 8, 16, 0}, rng_a);
+  LmTrainer straight(store_a, a, corpus, options);
+  straight.run_epoch();
+  straight.save_checkpoint(path);
+  straight.run_epoch();
+  const double expected = straight.run_epoch();
+
+  ParameterStore store_b;
+  Rng rng_b(99);  // another initialisation: the checkpoint must overwrite it
+  Rwkv b(store_b, RwkvConfig{1, 8, 16, 0}, rng_b);
+  LmTrainer resumed(store_b, b, corpus, options);
+  resumed.load_checkpoint(path);
+  EXPECT_EQ(resumed.epochs_done(), 1);
+  resumed.run_epoch();
+  EXPECT_EQ(resumed.run_epoch(), expected);
+  for (Parameter* p : store_a.all()) {
+    EXPECT_TRUE((p->value().data == store_b.at(p->name()).value().data).all()) << p->name();
+  }
+  std::remove(path.c_str());
 }
 
 }  // namespace

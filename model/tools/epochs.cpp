@@ -1,0 +1,41 @@
+#include "tools/epochs.h"
+
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+
+namespace slv::tools {
+
+Outcome train_epochs(const Schedule& s, const EpochHooks& hooks) {
+  namespace fs = std::filesystem;
+  const std::string checkpoint = (fs::path(s.out) / kCheckpoint).string();
+  const std::string log = (fs::path(s.out) / kLog).string();
+  int done = 0;
+  if (s.resume) {
+    if (!fs::is_regular_file(checkpoint)) {
+      throw std::runtime_error(checkpoint + ": no checkpoint to resume from");
+    }
+    done = hooks.load(checkpoint);
+  }
+  std::error_code ec;
+  fs::create_directories(s.out, ec);
+  if (ec) throw std::runtime_error(s.out + ": cannot create the output folder: " + ec.message());
+  Outcome outcome{keep_log_until(log, done), {}};
+  Progress progress(log, done + 1, s.epochs);
+  for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
+    const auto start = std::chrono::steady_clock::now();
+    outcome.last = hooks.run();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    outcome.seconds += seconds;
+    progress.epoch(epoch, outcome.last, seconds);
+    if (epoch % s.checkpoint_every == 0 || epoch == s.epochs) {
+      // Through a temporary file, so that an interrupted write leaves the previous checkpoint.
+      hooks.save(checkpoint + ".tmp");
+      fs::rename(checkpoint + ".tmp", checkpoint);
+    }
+  }
+  return outcome;
+}
+
+}  // namespace slv::tools

@@ -1,0 +1,39 @@
+// The epoch loop shared by slv-train's `lm` and `joint`: resume from a checkpoint, run the
+// remaining epochs with progress and log, checkpoint on a schedule.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "tools/progress.h"
+
+namespace slv::tools {
+
+// The files of a run's output folder.
+inline constexpr char kCheckpoint[] = "checkpoint.safetensors";
+inline constexpr char kLog[] = "log.jsonl";
+
+struct Schedule {
+  std::string out;  // output folder, created if needed
+  int epochs = 0;   // in all, a resumed run's earlier ones included
+  int checkpoint_every = 1;
+  bool resume = false;
+};
+
+// What a model's trainer does for the loop.
+struct EpochHooks {
+  std::function<int(const std::string&)> load;   // loads a checkpoint, returns its epochs done
+  std::function<Terms()> run;                    // runs one epoch, returns its loss terms
+  std::function<void(const std::string&)> save;  // writes a checkpoint
+};
+
+struct Outcome {
+  double seconds = 0;  // of all epochs, a resumed run's earlier ones included
+  Terms last;          // of the last epoch this call ran; empty when it ran none
+};
+
+// Runs the epochs the checkpoint has not seen (all of them without resume), drawing and logging
+// each, and checkpoints every `checkpoint_every` epochs and after the last.
+Outcome train_epochs(const Schedule& schedule, const EpochHooks& hooks);
+
+}  // namespace slv::tools

@@ -1,0 +1,384 @@
+// slv-train: the training pipeline on the command line (DESIGN §4.5, §4.6, §4.9).
+//
+//   tokenizer  train the byte-level BPE vocabulary on text files
+//   lm         pretrain the RWKV on text files (it is frozen afterwards)
+//   joint      train SATrRNN, the SLV connectors and one SLV per sequence on a prepared dataset,
+//              then write the model bundle
+//   info       list a model's parameters
+//
+// Every failure ends with a one-line message on stderr and exit code 1.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <iterator>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "bundle/bundle.h"
+#include "io/sha256.h"
+#include "rwkv/checkpoint.h"
+#include "tools/epochs.h"
+#include "train/dataset.h"
+#include "train/lm_trainer.h"
+
+namespace slv::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kRwkvFile[] = "rwkv.safetensors";
+constexpr char kBundleDir[] = "bundle";
+
+struct Common {
+  int threads = std::max(1u, std::thread::hardware_concurrency());
+  uint64_t seed = 0;
+};
+
+struct TokenizerArgs {
+  std::vector<std::string> corpus;
+  int vocab = RwkvConfig().vocab;
+  std::string out = "tokenizer.json";
+};
+
+struct LmArgs {
+  std::string tokenizer = "tokenizer.json";
+  std::vector<std::string> corpus;
+  std::string test;
+  RwkvConfig rwkv;    // the vocabulary is the tokenizer's
+  LmOptions options;  // the seed is --seed
+  Schedule schedule{"lm", 10, 1, false};
+};
+
+struct JointArgs {
+  std::string data;
+  std::string tokenizer = "tokenizer.json";
+  std::string rwkv = std::string("lm/") + kRwkvFile;
+  TrainOptions options;  // the seed is --seed
+  // The Panda's arm limits in radians (reference/panda.md §1.7), then the finger opening in
+  // metres (the gripper actuator's ctrlrange).
+  std::vector<float> joint_min{-2.8973f, -1.7628f, -2.8973f, -3.0718f,
+                               -2.8973f, -0.0175f, -2.8973f, 0.0f};
+  std::vector<float> joint_max{2.8973f, 1.7628f, 2.8973f, -0.0698f,
+                               2.8973f, 3.7525f, 2.8973f, 0.04f};
+  std::string dtype = "f32";
+  Schedule schedule{"joint", 100, 10, false};
+};
+
+struct InfoArgs {
+  std::string bundle;
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot be read");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string file_sha256(const std::string& path) {
+  const std::string bytes = read_file(path);
+  return sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+}
+
+// The non-empty lines of the files, without line ends.
+std::vector<std::string> read_lines(const std::vector<std::string>& files) {
+  std::vector<std::string> lines;
+  for (const std::string& file : files) {
+    std::istringstream in(read_file(file));
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (!line.empty()) lines.push_back(line);
+    }
+  }
+  if (lines.empty()) throw std::runtime_error("no text in " + CLI::detail::join(files, ", "));
+  return lines;
+}
+
+std::vector<std::vector<int>> encode_lines(const Tokenizer& tokenizer,
+                                           const std::vector<std::string>& lines) {
+  std::vector<std::vector<int>> out;
+  for (const std::string& line : lines) out.push_back(tokenizer.encode(line));
+  return out;
+}
+
+// The checkpoint side of the epoch loop, alike for Trainer and LmTrainer.
+template <typename T>
+EpochHooks checkpoint_hooks(T& trainer) {
+  EpochHooks hooks;
+  hooks.load = [&trainer](const std::string& path) {
+    trainer.load_checkpoint(path);
+    return trainer.epochs_done();
+  };
+  hooks.save = [&trainer](const std::string& path) { trainer.save_checkpoint(path); };
+  return hooks;
+}
+
+void run_tokenizer(const TokenizerArgs& a) {
+  const Tokenizer tokenizer = Tokenizer::train(read_lines(a.corpus), a.vocab, {"<|endoftext|>"});
+  tokenizer.save(a.out);
+  std::cerr << "wrote " << a.out << " (" << tokenizer.vocab_size() << " tokens)\n";
+}
+
+void run_lm(const LmArgs& a, const Common& common) {
+  const Tokenizer tokenizer = Tokenizer::load(a.tokenizer);
+  std::vector<std::vector<int>> test;
+  if (!a.test.empty()) test = encode_lines(tokenizer, read_lines({a.test}));
+  ParameterStore store;
+  Rng rng(common.seed);
+  RwkvConfig config = a.rwkv;
+  config.vocab = tokenizer.vocab_size();
+  const Rwkv rwkv(store, config, rng);
+  LmOptions options = a.options;
+  options.seed = common.seed;
+  LmTrainer trainer(store, rwkv, encode_lines(tokenizer, read_lines(a.corpus)), options);
+  EpochHooks hooks = checkpoint_hooks(trainer);
+  hooks.run = [&] {
+    Terms terms{{"loss", trainer.run_epoch()}};
+    if (!test.empty()) terms.emplace_back("test_perplexity", perplexity(rwkv, test));
+    return terms;
+  };
+  train_epochs(a.schedule, hooks);
+  const SafetensorsFile file = rwkv_checkpoint_file(store, rwkv, RwkvCheckpoint::Naming::BlinkDL);
+  const std::string out = (fs::path(a.schedule.out) / kRwkvFile).string();
+  save_safetensors(out, file.tensors, file.metadata, DType::F32);
+  std::cerr << "wrote " << out << "\n";
+}
+
+// card.md: how the model was trained (DESIGN §4.9).
+std::string model_card(const JointArgs& a, const Common& common, const JointConfig& config,
+                       const std::vector<DatasetSequence>& data, const Outcome& outcome) {
+  Index frames = 0;
+  for (const DatasetSequence& s : data) frames += s.images.shape[0];
+  std::ostringstream card;
+  card << "# slv model\n\nTrained by `slv-train joint`; the loss terms of every epoch are in its "
+       << kLog << ".\n\n## Data\n\n"
+       << "- prepared dataset `" << a.data << "`: " << data.size() << " sequences, " << frames
+       << " frames; manifest.json sha256 `"
+       << file_sha256((fs::path(a.data) / "manifest.json").string()) << "`\n- tokenizer `"
+       << a.tokenizer << "`: sha256 `" << file_sha256(a.tokenizer) << "`\n"
+       << "- language model `" << a.rwkv << "` (layers " << config.rwkv.n_layer << ", width "
+       << config.rwkv.n_embd << ", frozen): sha256 `" << file_sha256(a.rwkv) << "`\n\n"
+       << "## Recipe\n\n- " << a.schedule.epochs << " epochs, batch " << a.options.batch_size
+       << ", RAdam learning rate " << a.options.learning_rate << " (SLVs: x"
+       << a.options.slv_learning_rate_scale << ")\n- input noise: images " << a.options.image_noise
+       << ", joints " << a.options.joint_noise << "\n- seed " << common.seed << ", threads "
+       << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
+       << outcome.seconds << " s\n";
+  if (!outcome.last.empty()) {
+    std::ostringstream head, rule, values;
+    for (const auto& [name, value] : outcome.last) {
+      head << "| " << name << " ";
+      rule << "| --- ";
+      values << "| " << value << " ";
+    }
+    card << "\n## Last epoch\n\n"
+         << head.str() << "|\n"
+         << rule.str() << "|\n"
+         << values.str() << "|\n";
+  }
+  return card.str();
+}
+
+void run_joint(const JointArgs& a, const Common& common) {
+  const std::vector<DatasetSequence> data = read_dataset(a.data);
+  const Tokenizer tokenizer = Tokenizer::load(a.tokenizer);
+  RwkvCheckpoint rwkv = load_rwkv_checkpoint(a.rwkv);
+  if (tokenizer.vocab_size() > rwkv.config.vocab) {
+    throw std::runtime_error(a.tokenizer + " has " + std::to_string(tokenizer.vocab_size()) +
+                             " tokens, more than the vocabulary of " + a.rwkv + " (" +
+                             std::to_string(rwkv.config.vocab) + ")");
+  }
+  JointConfig config;
+  config.satrrnn.image_size = data[0].images.shape[3];
+  config.satrrnn.joints = data[0].joints.shape[1];
+  config.rwkv = rwkv.config;
+  for (const auto* bounds : {&a.joint_min, &a.joint_max}) {
+    if (Index(bounds->size()) != config.satrrnn.joints) {
+      throw std::runtime_error("--joint-min and --joint-max need one value per joint (" +
+                               std::to_string(config.satrrnn.joints) + " in " + a.data + ")");
+    }
+  }
+  Rng rng(common.seed);
+  JointModel model(config, rng);
+  model.parameters().assign(rwkv.weights, "rwkv.");
+  TrainOptions options = a.options;
+  options.seed = common.seed;
+  Trainer trainer(model, tokenize(data, tokenizer), options);
+  EpochHooks hooks = checkpoint_hooks(trainer);
+  hooks.run = [&] {
+    const EpochStats s = trainer.run_epoch();
+    return Terms{{"total", s.total},
+                 {"joint", s.joint},
+                 {"image", s.image},
+                 {"point", s.point},
+                 {"language", s.language}};
+  };
+  const Outcome outcome = train_epochs(a.schedule, hooks);
+  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{},
+                        nlohmann::json::object(), model_card(a, common, config, data, outcome)};
+  const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
+  save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
+  std::cerr << "wrote the model bundle " << out << "\n";
+}
+
+// Every parameter with its shape and count, grouped by the first two parts of its name
+// ("satrrnn.image_encoder"), then the totals of each model part and of all.
+void run_info(const InfoArgs& a) {
+  std::unique_ptr<JointModel> model;
+  if (a.bundle.empty()) {
+    Rng rng(0);
+    model = std::make_unique<JointModel>(JointConfig{}, rng);
+    std::cout << "default JointConfig (no --bundle given)\n\n";
+  } else {
+    model = load_bundle(a.bundle).model;
+    std::cout << "bundle " << a.bundle << "\n\n";
+  }
+  const std::vector<Parameter*> params = model->parameters().all();
+  size_t width = 0;
+  for (const Parameter* p : params) width = std::max(width, p->name().size());
+  // "satrrnn.image_encoder.0.weight" -> "satrrnn.image_encoder"
+  const auto group_of = [](const std::string& name) {
+    return name.substr(0, name.find('.', name.find('.') + 1));
+  };
+  const auto row = [&](const std::string& label, const std::string& shape, Index count) {
+    std::cout << std::left << std::setw(int(width) + 2) << label << std::setw(18) << shape
+              << std::right << std::setw(10) << count << "\n";
+  };
+  std::string group;
+  std::vector<std::string> parts;  // "satrrnn", "rwkv", "slv"
+  for (const Parameter* p : params) {
+    if (group_of(p->name()) != group) {
+      group = group_of(p->name());
+      row(group, "", model->parameters().count(group + "."));
+    }
+    row("  " + p->name(), to_string(p->value().shape), p->value().numel());
+    const std::string part = p->name().substr(0, p->name().find('.'));
+    if (std::find(parts.begin(), parts.end(), part) == parts.end()) parts.push_back(part);
+  }
+  std::cout << "\n";
+  for (const std::string& part : parts) {
+    row(part + " total", "", model->parameters().count(part + "."));
+  }
+  row("total", "", model->parameters().count());
+}
+
+CLI::App* add_schedule(CLI::App* app, Schedule& s) {
+  app->add_option("--epochs", s.epochs, "Epochs to train in all (a resumed run continues to it)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--checkpoint-every", s.checkpoint_every,
+                  "Write OUT/checkpoint.safetensors every K epochs (and after the last)")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--out", s.out, "Output folder (created if needed)");
+  app->add_flag("--resume", s.resume,
+                "Continue from OUT/checkpoint.safetensors; bit-exact with the same data, seed "
+                "and threads");
+  return app;
+}
+
+}  // namespace
+}  // namespace slv::tools
+
+int main(int argc, char** argv) {
+  using namespace slv::tools;
+  slv::retain_freed_memory();
+
+  CLI::App app{"Trains the slv model: tokenizer -> lm -> joint; info lists a model's parameters."};
+  app.option_defaults()->always_capture_default();
+  app.require_subcommand(1);
+  app.fallthrough();  // --threads and --seed may also follow the subcommand
+  app.footer("Each subcommand has its own --help. --threads and --seed may also follow it.\n");
+  Common common;
+  app.add_option("--threads", common.threads, "Compute threads")->check(CLI::PositiveNumber);
+  app.add_option("--seed", common.seed, "Seed of initialisation, shuffling and noise");
+
+  TokenizerArgs tok;
+  CLI::App* tokenizer = app.add_subcommand(
+      "tokenizer", "Train a byte-level BPE vocabulary (<|endoftext|> = id 0) on text lines");
+  tokenizer->add_option("--corpus", tok.corpus, "Text files, one sentence per line")
+      ->required()
+      ->check(CLI::ExistingFile);
+  tokenizer->add_option("--vocab", tok.vocab, "Vocabulary size")->check(CLI::Range(257, 1 << 20));
+  tokenizer->add_option("--out", tok.out, "tokenizer.json to write");
+
+  LmArgs lm_args;
+  CLI::App* lm = app.add_subcommand("lm", "Pretrain the RWKV language model on text lines");
+  lm->add_option("--tokenizer", lm_args.tokenizer, "tokenizer.json")->check(CLI::ExistingFile);
+  lm->add_option("--corpus", lm_args.corpus, "Training text files, one sentence per line")
+      ->required()
+      ->check(CLI::ExistingFile);
+  lm->add_option("--test", lm_args.test, "Held-out text file: its perplexity is reported per epoch")
+      ->check(CLI::ExistingFile);
+  lm->add_option("--layers", lm_args.rwkv.n_layer, "RWKV blocks")->check(CLI::PositiveNumber);
+  lm->add_option("--width", lm_args.rwkv.n_embd, "RWKV embedding width")
+      ->check(CLI::PositiveNumber);
+  lm->add_option("--batch", lm_args.options.batch_size, "Sentences per step")
+      ->check(CLI::PositiveNumber);
+  lm->add_option("--lr", lm_args.options.learning_rate, "RAdam learning rate")
+      ->check(CLI::PositiveNumber);
+  add_schedule(lm, lm_args.schedule)
+      ->footer("Writes OUT/rwkv.safetensors, OUT/log.jsonl and OUT/checkpoint.safetensors.\n");
+
+  JointArgs joint_args;
+  CLI::App* joint = app.add_subcommand(
+      "joint", "Train SATrRNN and the SLVs with the frozen RWKV on a prepared dataset");
+  joint->add_option("--data", joint_args.data, "Prepared dataset folder (manifest.json)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  joint->add_option("--tokenizer", joint_args.tokenizer, "tokenizer.json")
+      ->check(CLI::ExistingFile);
+  joint->add_option("--rwkv", joint_args.rwkv, "Pretrained RWKV (from `lm`)")
+      ->check(CLI::ExistingFile);
+  slv::TrainOptions& train = joint_args.options;
+  joint->add_option("--batch", train.batch_size, "Sequences per step")->check(CLI::PositiveNumber);
+  joint->add_option("--lr", train.learning_rate, "RAdam learning rate")->check(CLI::PositiveNumber);
+  joint
+      ->add_option("--slv-lr-scale", train.slv_learning_rate_scale,
+                   "The SLVs' learning rate as a multiple of --lr")
+      ->check(CLI::PositiveNumber);
+  joint->add_option("--image-noise", train.image_noise, "Std of the noise on input images")
+      ->check(CLI::NonNegativeNumber);
+  joint
+      ->add_option("--joint-noise", train.joint_noise,
+                   "Std of the noise on normalised input joints")
+      ->check(CLI::NonNegativeNumber);
+  joint->add_option("--joint-min", joint_args.joint_min,
+                    "Per-joint lower bounds the dataset was normalised with, kept in the bundle "
+                    "(default: the Panda's arm limits in rad, then the finger opening in m)");
+  joint->add_option("--joint-max", joint_args.joint_max, "Per-joint upper bounds, likewise");
+  joint->add_option("--dtype", joint_args.dtype, "Weights of the bundle")
+      ->check(CLI::IsMember({"f32", "f16"}));
+  add_schedule(joint, joint_args.schedule)
+      ->footer("Writes OUT/bundle/, OUT/log.jsonl and OUT/checkpoint.safetensors.\n");
+
+  InfoArgs info_args;
+  CLI::App* info = app.add_subcommand(
+      "info", "List every parameter with its shape and count, grouped by block, and the totals");
+  info->add_option("--bundle", info_args.bundle, "Model bundle folder; none: the default model")
+      ->check(CLI::ExistingDirectory);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::cerr << "slv-train: error: " << e.what() << " (see --help)\n";
+    return 1;
+  }
+  try {
+    slv::set_num_threads(common.threads);
+    if (*tokenizer) run_tokenizer(tok);
+    if (*lm) run_lm(lm_args, common);
+    if (*joint) run_joint(joint_args, common);
+    if (*info) run_info(info_args);
+  } catch (const std::exception& e) {
+    std::cerr << "slv-train: error: " << e.what() << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr << "slv-train: error: an unknown exception\n";
+    return 1;
+  }
+  return 0;
+}

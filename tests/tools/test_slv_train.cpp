@@ -1,0 +1,174 @@
+// slv-train end to end: the built binary runs tokenizer -> lm -> joint -> info on a tiny generated
+// dataset, a resumed joint run ends exactly where a straight one does, and failures are one line
+// with exit code 1.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "train/dataset.h"
+
+namespace slv {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using testing::HasSubstr;
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::vector<json> log_lines(const fs::path& path) {
+  std::vector<json> lines;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+  return lines;
+}
+
+class SlvTrain : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        fs::path(testing::TempDir()) /
+        ("slv_train_" + std::string(testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  // Runs slv-train in the test's folder; keeps stdout and stderr in out_ and err_.
+  int run(const std::string& args) {
+    const std::string command =
+        "cd '" + dir_.string() + "' && '" SLV_TRAIN_EXE "' " + args + " >stdout.txt 2>stderr.txt";
+    const int status = std::system(command.c_str());
+    out_ = read(dir_ / "stdout.txt");
+    err_ = read(dir_ / "stderr.txt");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  // The text corpus, three sequences of four random 64x64 frames with two instructions each, a
+  // tokenizer and a tiny pretrained RWKV.
+  void prepare() {
+    const std::vector<std::vector<std::string>> instructions = {
+        {"Lift the red cube", "Raise the red block"},
+        {"Roll the green cube", "Tip over the green block"},
+        {"Stack the blue cube to the red", "Put the blue block on the red one"}};
+    std::ofstream corpus(dir_ / "corpus.txt");
+    std::vector<DatasetSequence> data;
+    Rng rng(7);
+    for (const auto& texts : instructions) {
+      const Shape image{4, 3, 64, 64};
+      data.push_back({uniform(image, 0.1f, 0.9f, rng), uniform(image, 0.1f, 0.9f, rng),
+                      uniform(image, 0.1f, 0.9f, rng), uniform({4, 8}, 0.1f, 0.9f, rng), texts,
+                      texts[0].substr(0, texts[0].find(' '))});
+      for (const std::string& text : texts) corpus << text << "\n";
+    }
+    corpus.close();
+    std::ofstream(dir_ / "test.txt") << "Raise the green cube\nTip over the blue block\n";
+    write_dataset((dir_ / "data").string(), data);
+    ASSERT_EQ(run("--threads 1 tokenizer --corpus corpus.txt --vocab 300"), 0) << err_;
+    ASSERT_EQ(run("--threads 1 lm --corpus corpus.txt --test test.txt --layers 1 --width 16 "
+                  "--epochs 2 --batch 4"),
+              0)
+        << err_;
+  }
+
+  std::string joint(const std::string& out, int epochs, const std::string& extra = "") {
+    return "--threads 1 --seed 3 joint --data data --epochs " + std::to_string(epochs) +
+           " --batch 2 --out " + out + " " + extra;
+  }
+
+  fs::path dir_;
+  std::string out_, err_;
+};
+
+TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
+  prepare();
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "tokenizer.json"));
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "lm/rwkv.safetensors"));
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "lm/checkpoint.safetensors"));
+  const std::vector<json> lm = log_lines(dir_ / "lm/log.jsonl");
+  ASSERT_EQ(lm.size(), 2u);
+  for (const char* key : {"epoch", "epochs", "loss", "test_perplexity", "seconds", "wall_clock"})
+    EXPECT_TRUE(lm[1].contains(key)) << key;
+  EXPECT_EQ(lm[1]["epoch"], 2);
+
+  ASSERT_EQ(run(joint("joint", 2)), 0) << err_;
+  // Not a terminal: one progress line per epoch with every term and the ETA.
+  EXPECT_THAT(err_, HasSubstr("epoch 2/2  total "));
+  EXPECT_THAT(err_, HasSubstr(" language "));
+  EXPECT_THAT(err_, HasSubstr("ETA 00:00"));
+  for (const char* file : {"model.safetensors", "config.json", "tokenizer.json", "card.md"})
+    EXPECT_TRUE(fs::is_regular_file(dir_ / "joint/bundle" / file)) << file;
+  EXPECT_THAT(read(dir_ / "joint/bundle/card.md"), HasSubstr("3 sequences, 12 frames"));
+  const std::vector<json> log = log_lines(dir_ / "joint/log.jsonl");
+  ASSERT_EQ(log.size(), 2u);
+  for (size_t i = 0; i < log.size(); ++i) {
+    EXPECT_EQ(log[i]["epoch"], i + 1);
+    for (const char* key :
+         {"epochs", "total", "joint", "image", "point", "language", "seconds", "wall_clock"})
+      EXPECT_TRUE(log[i].contains(key)) << key;
+  }
+
+  ASSERT_EQ(run("info --bundle joint/bundle"), 0) << err_;
+  EXPECT_THAT(out_, HasSubstr("satrrnn.image_encoder "));
+  EXPECT_THAT(out_, HasSubstr("rwkv.blocks.0.att.key.weight"));
+  EXPECT_THAT(out_, HasSubstr("[16, 16]"));  // the tiny RWKV from the lm step
+  EXPECT_THAT(out_, HasSubstr("slv total"));
+  ASSERT_EQ(run("info"), 0) << err_;
+  EXPECT_THAT(out_, HasSubstr("default JointConfig"));
+  EXPECT_THAT(out_, HasSubstr("[1024, 128]"));  // the default RWKV's embedding
+}
+
+TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
+  prepare();
+  ASSERT_EQ(run(joint("straight", 2)), 0) << err_;
+  ASSERT_EQ(run(joint("resumed", 1, "--checkpoint-every 1")), 0) << err_;  // the interrupted run
+  ASSERT_EQ(run(joint("resumed", 2, "--checkpoint-every 1 --resume")), 0) << err_;
+  const std::string straight = read(dir_ / "straight/checkpoint.safetensors");
+  EXPECT_FALSE(straight.empty());
+  EXPECT_TRUE(straight == read(dir_ / "resumed/checkpoint.safetensors"));
+  EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
+              read(dir_ / "resumed/bundle/model.safetensors"));
+  EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
+}
+
+TEST_F(SlvTrain, FailuresAreOneLineWithExitCode1) {
+  fs::create_directories(dir_ / "empty");
+  std::ofstream(dir_ / "tokenizer.json") << "{}";
+  std::ofstream(dir_ / "rwkv.safetensors") << "x";
+  EXPECT_EQ(run("joint --data empty --tokenizer tokenizer.json --rwkv rwkv.safetensors"), 1);
+  EXPECT_THAT(err_, HasSubstr("slv-train: error: empty/manifest.json: missing"));
+  EXPECT_EQ(std::count(err_.begin(), err_.end(), '\n'), 1);
+
+  EXPECT_EQ(run("lm --corpus no-such-file.txt"), 1);
+  EXPECT_THAT(err_, HasSubstr("no-such-file.txt"));
+  EXPECT_EQ(run("tokenizer --corpus tokenizer.json --vocab 10"), 1);
+  EXPECT_THAT(err_, HasSubstr("--vocab"));
+  EXPECT_EQ(std::count(err_.begin(), err_.end(), '\n'), 1);
+  EXPECT_EQ(run(""), 1);
+}
+
+TEST_F(SlvTrain, HelpShowsEverySubcommandAndTheDefaults) {
+  ASSERT_EQ(run("--help"), 0);
+  for (const char* sub : {"tokenizer", "lm", "joint", "info", "--threads", "--seed"})
+    EXPECT_THAT(out_, HasSubstr(sub));
+  // --threads and --seed also work after the subcommand.
+  ASSERT_EQ(run("info --threads 1 --seed 2"), 0) << err_;
+  ASSERT_EQ(run("joint --help"), 0);
+  EXPECT_THAT(out_, HasSubstr("--image-noise"));
+  EXPECT_THAT(out_, HasSubstr("0.02"));
+  EXPECT_THAT(out_, HasSubstr("lm/rwkv.safetensors"));
+}
+
+}  // namespace
+}  // namespace slv
