@@ -146,10 +146,18 @@ void for_each_image(Index batch, Index acc_rows, Index acc_cols, RowMatrix* tota
   const int threads = static_cast<int>(std::min<Index>(num_threads(), std::max<Index>(batch, 1)));
   std::vector<RowMatrix> partial(total ? threads : 0, RowMatrix::Zero(acc_rows, acc_cols));
   std::vector<Scratch> scratch(threads);
+  if (threads == 1) {
+    // No parallel region: inside even a one-thread region, Eigen's GEMM would
+    // open a nested one, and nested teams are created afresh every time
+    // (measured: a batch-of-one step took 2.4x longer on 2 threads than on 1).
+    // Outside it, the GEMMs use the thread pool themselves.
+    for (Index b = 0; b < batch; ++b) body(b, total ? &partial[0] : nullptr, scratch[0]);
+  } else {
 #pragma omp parallel for num_threads(threads) schedule(static)
-  for (Index b = 0; b < batch; ++b) {
-    const int thread = omp_get_thread_num();
-    body(b, total ? &partial[thread] : nullptr, scratch[thread]);
+    for (Index b = 0; b < batch; ++b) {
+      const int thread = omp_get_thread_num();
+      body(b, total ? &partial[thread] : nullptr, scratch[thread]);
+    }
   }
   if (total) {
     for (const RowMatrix& p : partial) *total += p;
