@@ -1,5 +1,5 @@
-# Benchmarks are built but never run by the tests: `build/bench/bench_kernels`.
-add_executable(bench_kernels bench_kernels.cpp)
-target_link_libraries(bench_kernels PRIVATE slv_model benchmark::benchmark)
-add_executable(bench_model bench_model.cpp)
-target_link_libraries(bench_model PRIVATE slv_model benchmark::benchmark)
+# Benchmarks are built but never run by the tests: build/bench/bench_kernels, build/bench/bench_model.
+foreach(name bench_kernels bench_model)
+  add_executable(${name} ${name}.cpp bench_main.cpp)
+  target_link_libraries(${name} PRIVATE slv_model benchmark::benchmark)
+endforeach()

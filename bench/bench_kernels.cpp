@@ -128,12 +128,3 @@ BENCHMARK(BM_Conv<false>)->Name("BM_Conv2d")->Apply(conv_args);
 BENCHMARK(BM_Conv<true>)->Name("BM_ConvTranspose2d")->Apply(conv_args);
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  slv::retain_freed_memory();  // as the training and serving programs do
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -151,12 +151,3 @@ BENCHMARK(BM_TrainStep)
     ->UseRealTime();
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  slv::retain_freed_memory();  // as the training and serving programs do
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
