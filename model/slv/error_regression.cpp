@@ -40,7 +40,7 @@ Var as_batch_of_one(const Tensor& t) {
 
 }  // namespace
 
-ErResult error_regression(const JointModel& model, const ErInput& input, const ErOptions& options) {
+ErResult error_regression(JointModel& model, const ErInput& input, const ErOptions& options) {
   if (options.iterations < 0 || !(options.learning_rate > 0)) {
     throw std::invalid_argument(
         "error regression needs iterations >= 0 and a positive learning rate");
@@ -52,7 +52,7 @@ ErResult error_regression(const JointModel& model, const ErInput& input, const E
     throw std::invalid_argument(
         "error regression input does not match the model's image and joint sizes");
   }
-  FrozenWeights frozen(const_cast<JointModel&>(model).parameters());
+  FrozenWeights frozen(model.parameters());
   ErResult result;
 
   // The point encoders and the transformer do not depend on the SLV: run them

@@ -39,7 +39,9 @@ struct ErResult {
   double encode_ms = 0, regress_ms = 0, decode_ms = 0;
 };
 
-ErResult error_regression(const JointModel& model, const ErInput& input, const ErOptions& options);
+// Takes the model mutable only to freeze its weights for the call; their
+// values and frozen flags are as before when it returns.
+ErResult error_regression(JointModel& model, const ErInput& input, const ErOptions& options);
 
 // Greedy RWKV decoding from BOS under `slv` [dim] until EOS or `max_tokens`.
 std::vector<int> decode_instruction(const JointModel& model, const Tensor& slv, int max_tokens);

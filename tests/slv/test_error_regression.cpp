@@ -3,17 +3,17 @@
 #include <gtest/gtest.h>
 
 #include "slv/error_regression.h"
+#include "small_models.h"
 
 namespace slv {
 namespace {
 
 struct Fixture {
-  JointConfig config;
+  JointConfig config = testing_models::small_joint_config();
   Rng rng{21};
   std::unique_ptr<JointModel> model;
   ErInput input;
   Fixture() {
-    config.rwkv = RwkvConfig{2, 16, 32, 0};
     model = std::make_unique<JointModel>(config, rng);
     // Give the per-block projections weight so the SLV reaches the RWKV.
     for (Parameter* p : model->parameters().all("slv.language_block."))

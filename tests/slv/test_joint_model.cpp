@@ -6,15 +6,12 @@
 #include <cmath>
 
 #include "slv/joint_model.h"
+#include "small_models.h"
 
 namespace slv {
 namespace {
 
-JointConfig small_config() {
-  JointConfig c;
-  c.rwkv = RwkvConfig{2, 16, 32, 0};
-  return c;
-}
+using testing_models::small_joint_config;
 
 Tensor random_frames(Shape shape, Rng& rng) {
   return uniform(std::move(shape), 0.1f, 0.9f, rng);
@@ -36,7 +33,7 @@ SequenceBatch random_batch(const JointConfig& c, Index b, Index t, Rng& rng) {
 }
 
 TEST(JointModel, StagesHaveTheShapesOfTableI) {
-  const JointConfig c = small_config();
+  const JointConfig c = small_joint_config();
   Rng rng(1);
   JointModel model(c, rng);
   const Var image(random_frames({2, 3, 64, 64}, rng)), joints(random_frames({2, 8}, rng));
@@ -60,7 +57,7 @@ TEST(JointModel, StagesHaveTheShapesOfTableI) {
 
 TEST(JointModel, ParameterCountsFollowTableI) {
   Rng rng(1);
-  JointModel model(small_config(), rng);
+  JointModel model(small_joint_config(), rng);
   ParameterStore& p = model.parameters();
   auto conv = [](Index in, Index out) { return in * out * 9 + out; };
   EXPECT_EQ(p.count("satrrnn.image_encoder."), conv(3, 18) + conv(18, 36) + conv(36, 6));
@@ -85,7 +82,7 @@ TEST(JointModel, ParameterCountsFollowTableI) {
 }
 
 TEST(JointModel, TrainingLossesAreFiniteAndReachEveryTrainableWeightButTheFrozenRwkv) {
-  const JointConfig c = small_config();
+  const JointConfig c = small_joint_config();
   Rng rng(2);
   JointModel model(c, rng);
   model.parameters().set_frozen("rwkv.", true);
@@ -115,7 +112,7 @@ TEST(JointModel, TrainingLossesAreFiniteAndReachEveryTrainableWeightButTheFrozen
 }
 
 TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
-  const JointConfig c = small_config();
+  const JointConfig c = small_joint_config();
   Rng rng(3);
   JointModel model(c, rng);
   SequenceBatch batch = random_batch(c, 2, 4, rng);
@@ -145,7 +142,7 @@ TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
 }
 
 TEST(JointModel, PaddedFramesDoNotChangeTheLosses) {
-  const JointConfig c = small_config();
+  const JointConfig c = small_joint_config();
   Rng rng(4);
   JointModel model(c, rng);
   SequenceBatch batch = random_batch(c, 2, 4, rng);  // sequence 1 has 3 valid frames

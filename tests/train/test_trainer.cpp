@@ -4,16 +4,13 @@
 
 #include <cstdio>
 
+#include "small_models.h"
 #include "train/trainer.h"
 
 namespace slv {
 namespace {
 
-JointConfig small_config() {
-  JointConfig c;
-  c.rwkv = RwkvConfig{2, 16, 32, 0};
-  return c;
-}
+using testing_models::small_joint_config;
 
 // A bright square that slides right over a dark background, with a joint
 // vector that follows it: learnable structure for a short run.
@@ -40,7 +37,7 @@ std::vector<TrainingSequence> sliding_squares(Rng& rng) {
 
 TEST(Trainer, ShortTrainingLowersTheLossAndLeavesTheRwkvAlone) {
   Rng rng(1);
-  JointModel model(small_config(), rng);
+  JointModel model(small_joint_config(), rng);
   const std::map<std::string, Tensor> before = model.parameters().values();
   TrainOptions options;
   options.batch_size = 2;
@@ -68,7 +65,7 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
   const auto data = sliding_squares(data_rng);
 
   Rng rng_a(1);
-  JointModel a(small_config(), rng_a);
+  JointModel a(small_joint_config(), rng_a);
   Trainer straight(a, data, options);
   straight.run_epoch();
   straight.save_checkpoint(path);
@@ -76,7 +73,7 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
   const EpochStats expected = straight.run_epoch();
 
   Rng rng_b(999);  // a different initialisation: the checkpoint must overwrite it
-  JointModel b(small_config(), rng_b);
+  JointModel b(small_joint_config(), rng_b);
   Trainer resumed(b, data, options);
   // The RWKV is not in a joint checkpoint (it is frozen); copy it as a bundle would.
   for (Parameter* p : b.parameters().all("rwkv."))
