@@ -56,7 +56,6 @@ class Var {
     node_->grad_allocated = false;
   }
   void set_requires_grad(bool on) { node_->requires_grad = on; }
-  Node* node() const { return node_.get(); }
 
  private:
   std::shared_ptr<Node> node_;

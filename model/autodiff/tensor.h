@@ -39,7 +39,6 @@ struct Tensor {
   int rank() const { return static_cast<int>(shape.size()); }
   // Size of dimension `axis`; negative axes count from the end.
   Index dim(int axis) const;
-  bool empty() const { return shape.empty() && data.size() == 0; }
 
   float* ptr() { return data.data(); }
   const float* ptr() const { return data.data(); }
@@ -47,9 +46,6 @@ struct Tensor {
   // Row-major matrix views of the flat data; rows * cols must equal numel().
   MatrixView matrix(Index rows, Index cols);
   ConstMatrixView matrix(Index rows, Index cols) const;
-  // The tensor as (product of all leading dims) x (last dim).
-  MatrixView rows_view() { return matrix(numel() / dim(-1), dim(-1)); }
-  ConstMatrixView rows_view() const { return matrix(numel() / dim(-1), dim(-1)); }
 };
 
 // Resolves a possibly negative axis against a rank; throws when out of range.
