@@ -1,7 +1,8 @@
 #!/bin/sh
 # The project's test command: installs the dependencies, builds everything in
 # Release (build/) and runs all tests, then builds the tests again with
-# AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/) and runs them.
+# AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/) and runs them
+# all but the learning proof (label "learning": minutes under the sanitizers).
 #   scripts/check.sh             both passes
 #   scripts/check.sh --fast      the Release pass only
 #   scripts/check.sh --learning  the Release build, then only the learning proof
@@ -17,7 +18,7 @@ cmake --build build -j "$jobs"
 if [ "${1:-}" = "--learning" ]; then
   exec ctest --test-dir build --output-on-failure -L learning
 fi
-ctest --test-dir build --output-on-failure -j "$jobs" -LE learning
+ctest --test-dir build --output-on-failure -j "$jobs"
 
 if [ "${1:-}" = "--fast" ]; then exit 0; fi
 

@@ -39,8 +39,9 @@ slv_add_test(test_dataset train/test_dataset.cpp)
 slv_add_test(test_slv_train tools/test_slv_train.cpp)
 target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>")
 add_dependencies(test_slv_train slv-train)
-# The learning proof trains a small model end to end (about 30 s): label
-# "learning", run by `scripts/check.sh --learning`.
+# The learning proof trains a small model end to end (about 20 s in Release).
+# Its label "learning" keeps it out of the sanitizer pass, where it would take
+# minutes; `scripts/check.sh --learning` runs it alone.
 add_executable(test_learning slv/test_learning.cpp test_main.cpp)
 target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)

@@ -263,6 +263,7 @@ template <typename V>
 void er_fields(V& v, ErOptions& er) {
   v.integer("iterations", er.iterations, Sign::NonNegative);
   v.real("learning_rate", er.learning_rate, Sign::Positive);
+  v.real("max_gradient_norm", er.max_gradient_norm, Sign::NonNegative);
   v.integer("max_decoded_tokens", er.max_decoded_tokens, Sign::NonNegative);
 }
 

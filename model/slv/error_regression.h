@@ -20,7 +20,14 @@ namespace slv {
 
 struct ErOptions {
   int iterations = 10;  // the paper's value
-  double learning_rate = 0.1;
+  // Chosen on the learning proof (tests/slv/test_learning.cpp, docs/model.md).
+  double learning_rate = 0.05;
+  // Beyond the paper: the SLV's gradient is scaled down to this norm when it
+  // is larger (0 turns it off). RAdam's first five steps are plain momentum
+  // steps, lr times the gradient, and at SLV = 0, where behaviours meet, the
+  // gradient was 30x larger than one step later: unclipped, the first step
+  // overshot and the rest could not return.
+  double max_gradient_norm = 1.0;
   int max_decoded_tokens = 32;  // bound on the greedy decoding of the result
 };
 

@@ -44,7 +44,10 @@ BundleInfo small_info() {
   info.config.weights = LossWeights{0.5f, 0.25f, 0.125f};
   info.normalisation =
       Normalisation{{-2.9f, -1.8f, -2.9f, 0.0f}, {2.9f, 1.8f, 2.9f, 0.08f}, 0.05f, 0.95f};
-  info.er = ErOptions{7, 0.05, 12};
+  info.er.iterations = 7;
+  info.er.learning_rate = 0.02;
+  info.er.max_gradient_norm = 0.5;
+  info.er.max_decoded_tokens = 12;
   info.mask_predictor = {{"threshold", 0.5}, {"colours", {"red", "green"}}};
   info.card =
       "# Model card\n\nTrained on nothing at all \xe2\x80\x94 a test.\r\n  no final newline";
@@ -102,6 +105,7 @@ void expect_same(const BundleInfo& a, const BundleInfo& b) {
   EXPECT_EQ(a.normalisation.high, b.normalisation.high);
   EXPECT_EQ(a.er.iterations, b.er.iterations);
   EXPECT_EQ(a.er.learning_rate, b.er.learning_rate);
+  EXPECT_EQ(a.er.max_gradient_norm, b.er.max_gradient_norm);
   EXPECT_EQ(a.er.max_decoded_tokens, b.er.max_decoded_tokens);
   EXPECT_EQ(a.mask_predictor, b.mask_predictor);
   EXPECT_EQ(a.card, b.card);

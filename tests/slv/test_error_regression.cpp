@@ -53,6 +53,24 @@ TEST(ErrorRegression, ZeroIterationsLeavesTheSlvAtZero) {
   EXPECT_TRUE((r.slv.data == 0.0f).all());
 }
 
+// RAdam's first step is lr times the gradient, so after one iteration the
+// SLV's length is lr times the clipped gradient's norm.
+TEST(ErrorRegression, ClipsTheGradientNorm) {
+  for (const double max_norm : {1e-3, 0.0}) {
+    Fixture f;
+    ErOptions options;
+    options.iterations = 1;
+    options.learning_rate = 0.5;
+    options.max_gradient_norm = max_norm;
+    const double length = error_regression(*f.model, f.input, options).slv.data.matrix().norm();
+    if (max_norm > 0) {
+      EXPECT_NEAR(length, 0.5 * max_norm, 1e-6);
+    } else {
+      EXPECT_GT(length, 0.5 * 1e-2);  // unclipped, the gradient here is longer than 1e-2
+    }
+  }
+}
+
 TEST(ErrorRegression, RejectsInputsOfTheWrongSize) {
   Fixture f;
   f.input.joints = Tensor({7});
