@@ -5,7 +5,9 @@ add_library(slv_model
   autodiff/ops_elementwise.cpp
   autodiff/ops_shape.cpp
   autodiff/ops_linear.cpp
+  autodiff/skinny_gemm.cpp
   autodiff/ops_norm.cpp
+  autodiff/conv_direct.cpp
   autodiff/ops_conv.cpp
   autodiff/ops_spatial.cpp
   autodiff/ops_lstm.cpp

@@ -11,6 +11,7 @@ endfunction()
 slv_add_test(test_autodiff
   autodiff/test_tape.cpp
   autodiff/test_threads.cpp
+  autodiff/test_skinny_gemm.cpp
   autodiff/reference_ops.cpp
   autodiff/gradcheck.cpp
   autodiff/test_gradcheck.cpp

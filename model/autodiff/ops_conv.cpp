@@ -20,12 +20,14 @@
 #include <optional>
 #include <utility>
 
+#include "autodiff/conv_direct.h"
 #include "autodiff/op_helpers.h"
 #include "autodiff/ops.h"
 
 namespace slv::ops {
 namespace {
 
+using detail::DirectConv;
 using detail::make_output;
 using detail::record_backward;
 using detail::should_record;
@@ -118,6 +120,7 @@ class ScatterConv {
       transposed_ = weight.matrix(a_, b_ * k_ * k_).transpose();
     } else {
       flipped_ = flipped_kernel(weight);
+      if (DirectConv::applies(w_ + k_ - 1)) direct_.emplace(flipped_.data(), b_, a_, k_);
     }
   }
 
@@ -126,6 +129,15 @@ class ScatterConv {
     if (use_col2im_) {
       s.more_cols.noalias() = transposed_ * ConstMatrixView(src, a_, h_ * w_);
       col2im_add(s.more_cols, dst_window, dst);
+    } else if (direct_) {
+      // The full convolution as a valid one over src padded by k - 1.
+      const Index ph = h_ + 2 * (k_ - 1), pw = w_ + 2 * (k_ - 1);
+      s.more_cols.setZero(a_, ph * pw);
+      for (Index c = 0; c < a_; ++c)
+        for (Index i = 0; i < h_; ++i)
+          std::copy(src + (c * h_ + i) * w_, src + (c * h_ + i + 1) * w_,
+                    s.more_cols.data() + (c * ph + i + k_ - 1) * pw + k_ - 1);
+      direct_->apply(s.more_cols.data(), ph, pw, dst, true);
     } else {
       im2col(src, Window{a_, h_, w_, k_, k_ - 1}, s.more_cols);
       MatrixView(dst, b_, dst_window.height * dst_window.width).noalias() += flipped_ * s.more_cols;
@@ -136,6 +148,7 @@ class ScatterConv {
   Index a_, b_, k_, h_, w_;
   bool use_col2im_;
   RowMatrix transposed_, flipped_;
+  std::optional<DirectConv> direct_;  // the full form, for rows wide enough
 };
 
 // Runs body(image, weight_gradient_part, scratch) for every image of the
@@ -202,10 +215,18 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
   const Index oh = valid.out_height(), ow = valid.out_width(), out_image = cout * oh * ow;
   Tensor y({xs[0], cout, oh, ow});
   const ConstMatrixView wm = weight.value().matrix(cout, valid.col_rows());
+  const std::optional<DirectConv> direct =
+      DirectConv::applies(ow) ? std::make_optional<DirectConv>(weight.value().ptr(), cout, xs[1], k)
+                              : std::nullopt;
   for_each_image(xs[0], 0, 0, nullptr, [&](Index b, RowMatrix*, Scratch& s) {
-    im2col(x.value().ptr() + b * valid.image_size(), valid, s.cols);
+    const float* xb = x.value().ptr() + b * valid.image_size();
     MatrixView yb(y.ptr() + b * out_image, cout, oh * ow);
-    yb.noalias() = wm * s.cols;
+    if (direct) {
+      direct->apply(xb, xs[2], xs[3], yb.data(), false);
+    } else {
+      im2col(xb, valid, s.cols);
+      yb.noalias() = wm * s.cols;
+    }
     if (bias.defined()) yb.colwise() += bias.value().data.matrix();
   });
   const bool rec = should_record({&x, &weight, &bias});
@@ -267,15 +288,23 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
       const bool need_w = weight.requires_grad();
       RowMatrix gw = RowMatrix::Zero(cin, valid.col_rows());
       float* gx = x.requires_grad() ? x.grad().ptr() : nullptr;
+      const std::optional<DirectConv> direct =
+          gx && DirectConv::applies(x.shape()[3])
+              ? std::make_optional<DirectConv>(weight.value().ptr(), cin, cout, k)
+              : std::nullopt;
       for_each_image(batch, cin, valid.col_rows(), need_w ? &gw : nullptr,
                      [&](Index b, RowMatrix* gw_part, Scratch& s) {
-                       im2col(gy.ptr() + b * out_image, valid, s.cols);
+                       const float* gyb = gy.ptr() + b * out_image;
+                       if (gw_part || !direct) im2col(gyb, valid, s.cols);
                        if (gw_part)
                          gw_part->noalias() +=
                              ConstMatrixView(x.value().ptr() + b * cin * pixels, cin, pixels) *
                              s.cols.transpose();
-                       if (gx)
+                       if (direct) {
+                         direct->apply(gyb, oh, ow, gx + b * cin * pixels, true);
+                       } else if (gx) {
                          MatrixView(gx + b * cin * pixels, cin, pixels).noalias() += wm * s.cols;
+                       }
                      });
       if (need_w) weight.grad().matrix(cin, valid.col_rows()) += gw;
       if (bias.requires_grad()) bias.grad().data += channel_sums(gy, batch, cout);

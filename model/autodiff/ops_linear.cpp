@@ -2,6 +2,7 @@
 #include <utility>
 
 #include "autodiff/op_helpers.h"
+#include "autodiff/skinny_gemm.h"
 #include "autodiff/ops.h"
 
 namespace slv::ops {
@@ -51,8 +52,13 @@ Var linear(const Var& x, const Var& weight, const Var& bias) {
   out_shape.back() = out_features;
   Tensor y(out_shape);
   MatrixView ym = y.matrix(rows, out_features);
-  ym.noalias() = x.value().matrix(rows, in_features) *
-                 weight.value().matrix(out_features, in_features).transpose();
+  if (detail::use_skinny(rows, out_features, in_features)) {
+    detail::skinny_times_transposed(x.value().ptr(), rows, weight.value().ptr(), out_features,
+                                    in_features, y.ptr());
+  } else {
+    ym.noalias() = x.value().matrix(rows, in_features) *
+                   weight.value().matrix(out_features, in_features).transpose();
+  }
   if (bias.defined()) ym.rowwise() += bias.value().data.matrix().transpose();
   const bool rec = should_record({&x, &weight, &bias});
   Var out = make_output(std::move(y), rec);
@@ -60,7 +66,10 @@ Var linear(const Var& x, const Var& weight, const Var& bias) {
     record_backward([x, weight, bias, out, rows, in_features, out_features] {
       if (!out.has_grad()) return;
       ConstMatrixView gy = std::as_const(out.grad()).matrix(rows, out_features);
-      if (x.requires_grad()) {
+      if (x.requires_grad() && detail::use_skinny(rows, out_features, in_features)) {
+        detail::skinny_times_add(gy.data(), rows, weight.value().ptr(), out_features, in_features,
+                                 x.grad().ptr());
+      } else if (x.requires_grad()) {
         x.grad().matrix(rows, in_features).noalias() +=
             gy * weight.value().matrix(out_features, in_features);
       }

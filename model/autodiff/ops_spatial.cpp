@@ -35,7 +35,10 @@ Var spatial_softmax(const Var& x, float temperature) {
   auto probabilities = std::make_shared<RowMatrix>(x.value().matrix(rows, pixels) / temperature);
   RowMatrix& p = *probabilities;
   const Eigen::VectorXf row_max = p.rowwise().maxCoeff();
-  p = (p.colwise() - row_max).array().exp().matrix();
+  p.colwise() -= row_max;
+  // exp of a plain array: Eigen's vectorised exp. On the broadcasting
+  // expression it fell back to scalar expf, slow on the many underflows.
+  p.array() = p.array().exp();
   p.array().colwise() /= p.rowwise().sum().array();
   Tensor points({s[0], s[1], 2});
   points.matrix(rows, 2).noalias() = p * grid;
