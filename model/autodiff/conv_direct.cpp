@@ -10,30 +10,42 @@ namespace {
 constexpr Index kChannelBlock = 8;  // output channels per register block
 constexpr Index kColumnBlock = kVecWidth;  // output columns per register block: one vector
 
-// Weights [O, C*k*k] regrouped as [O/8 blocks][C*k*k][8], the last block
-// padded with zero channels, so the inner loop reads the 8 weights of one tap
-// from one place.
+// Output channels are split into blocks of at most 8, as even as possible
+// (18 = 6 + 6 + 6, not 8 + 8 + 2), so that no block is nearly empty.
+Index channel_blocks(Index out_channels) { return (out_channels + kChannelBlock - 1) / kChannelBlock; }
+Index block_first(Index out_channels, Index block) {
+  return out_channels * block / channel_blocks(out_channels);
+}
+
+// Weights [O, C*k*k] regrouped as [blocks][C*k*k][8], lanes past a block's
+// channels zero, so the inner loop reads the weights of one tap from one place.
 std::vector<float> pack_weights(const float* w, Index out_channels, Index taps) {
-  const Index blocks = (out_channels + kChannelBlock - 1) / kChannelBlock;
+  const Index blocks = channel_blocks(out_channels);
   std::vector<float> packed(blocks * taps * kChannelBlock, 0.0f);
-  for (Index o = 0; o < out_channels; ++o) {
-    const Index block = o / kChannelBlock, lane = o % kChannelBlock;
-    for (Index t = 0; t < taps; ++t)
-      packed[(block * taps + t) * kChannelBlock + lane] = w[o * taps + t];
+  for (Index block = 0; block < blocks; ++block) {
+    for (Index o = block_first(out_channels, block); o < block_first(out_channels, block + 1); ++o) {
+      const Index lane = o - block_first(out_channels, block);
+      for (Index t = 0; t < taps; ++t)
+        packed[(block * taps + t) * kChannelBlock + lane] = w[o * taps + t];
+    }
   }
   return packed;
 }
 
-constexpr int kRowBlock = 2;  // output rows per register block
+// Output rows per register block: as many as keep Rows x Count accumulators
+// at 16 or fewer, so that a block with few channels still does several FMAs
+// per weight loaded.
+constexpr int kMaxRowBlock = 8;
+constexpr int rows_for(int count) { return count <= 2 ? 8 : count <= 4 ? 4 : 2; }
+
+using Accumulators = Vec[kMaxRowBlock][kChannelBlock];
 
 // One register block: `Rows` output rows from `i`, columns [j, j + 16),
-// `Count` channels whose packed weights start at `wp`. The Rows x Count
-// accumulators stay in registers over every tap, and each weight loaded serves
-// every row. Count is a template argument so that a layer with 3 or 9 output
-// channels does not compute 5 or 7 padding channels.
+// `Count` channels whose packed weights start at `wp`. The accumulators stay
+// in registers over every tap, and each weight loaded serves every row.
 template <int Rows, int Count>
 void conv_block(const float* src, Index channels, Index height, Index width, Index kernel,
-                const float* wp, Index i, Index j, Vec acc[kRowBlock][kChannelBlock]) {
+                const float* wp, Index i, Index j, Accumulators& acc) {
   Vec sum[Rows][Count] = {};  // local, so that stores to acc cannot alias the loads
   for (Index c = 0; c < channels; ++c) {
     for (Index a = 0; a < kernel; ++a) {
@@ -51,13 +63,18 @@ void conv_block(const float* src, Index channels, Index height, Index width, Ind
 }
 
 using BlockKernel = void (*)(const float*, Index, Index, Index, Index, const float*, Index, Index,
-                             Vec (*)[kChannelBlock]);
-template <int Rows>
-constexpr BlockKernel kernels_for(int count) {
-  constexpr BlockKernel table[kChannelBlock] = {
-      conv_block<Rows, 1>, conv_block<Rows, 2>, conv_block<Rows, 3>, conv_block<Rows, 4>,
-      conv_block<Rows, 5>, conv_block<Rows, 6>, conv_block<Rows, 7>, conv_block<Rows, 8>};
-  return table[count - 1];
+                             Accumulators&);
+
+// The kernel for `count` channels and its row block, or for a single row.
+BlockKernel kernel_for(int count, bool single_row) {
+  static constexpr BlockKernel full[kChannelBlock] = {
+      conv_block<rows_for(1), 1>, conv_block<rows_for(2), 2>, conv_block<rows_for(3), 3>,
+      conv_block<rows_for(4), 4>, conv_block<rows_for(5), 5>, conv_block<rows_for(6), 6>,
+      conv_block<rows_for(7), 7>, conv_block<rows_for(8), 8>};
+  static constexpr BlockKernel single[kChannelBlock] = {
+      conv_block<1, 1>, conv_block<1, 2>, conv_block<1, 3>, conv_block<1, 4>,
+      conv_block<1, 5>, conv_block<1, 6>, conv_block<1, 7>, conv_block<1, 8>};
+  return (single_row ? single : full)[count - 1];
 }
 
 }  // namespace
@@ -74,21 +91,21 @@ void DirectConv::apply(const float* src, Index height, Index width, float* dst,
                        bool accumulate) const {
   const Index oh = height - kernel_ + 1, ow = width - kernel_ + 1;
   const Index taps = channels_ * kernel_ * kernel_;
-  const Index blocks = (out_channels_ + kChannelBlock - 1) / kChannelBlock;
-  Vec acc[kRowBlock][kChannelBlock];
-  for (Index block = 0; block < blocks; ++block) {
-    const Index first = block * kChannelBlock;
-    const Index count = std::min(kChannelBlock, out_channels_ - first);
+  Accumulators acc;
+  for (Index block = 0; block < channel_blocks(out_channels_); ++block) {
+    const Index first = block_first(out_channels_, block);
+    const int count = static_cast<int>(block_first(out_channels_, block + 1) - first);
     const float* block_weights = packed_.data() + block * taps * kChannelBlock;
-    const BlockKernel pair = kernels_for<2>(count), single = kernels_for<1>(count);
-    for (Index i = 0; i < oh; i += kRowBlock) {
-      const Index rows = std::min<Index>(kRowBlock, oh - i);
+    const Index row_block = rows_for(count);
+    for (Index i = 0; i < oh;) {
+      // Whole row blocks, then the rows left over one at a time.
+      const Index rows = oh - i >= row_block ? row_block : 1;
+      const BlockKernel kernel = kernel_for(count, rows == 1);
       // Column blocks from the left; the last one ends at the right edge and
       // may overlap its neighbour, whose overlapping columns it skips.
       for (Index j = 0; j < ow; j += kColumnBlock) {
         const Index start = std::min(j, ow - kColumnBlock), skip = j - start;
-        (rows == 2 ? pair : single)(src, channels_, height, width, kernel_, block_weights, i,
-                                    start, acc);
+        kernel(src, channels_, height, width, kernel_, block_weights, i, start, acc);
         for (Index r = 0; r < rows; ++r) {
           for (Index o = 0; o < count; ++o) {
             float* out = dst + ((first + o) * oh + i + r) * ow + start;
@@ -97,6 +114,7 @@ void DirectConv::apply(const float* src, Index height, Index width, float* dst,
           }
         }
       }
+      i += rows;
     }
   }
 }

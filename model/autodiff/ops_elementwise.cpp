@@ -198,7 +198,9 @@ Var leaky_relu(const Var& x, float slope) {
   return unary(
       x,
       [slope](const Eigen::ArrayXf& v) -> Eigen::ArrayXf { return (v > 0).select(v, v * slope); },
-      [slope](const Eigen::ArrayXf& v, const Eigen::ArrayXf&) -> Eigen::ArrayXf {
+      // An Eigen expression, not an array: the backward then makes one pass
+      // with no temporary (leaky ReLU is the most frequent op in training).
+      [slope](const Eigen::ArrayXf& v, const Eigen::ArrayXf&) {
         return (v > 0).select(Eigen::ArrayXf::Ones(v.size()), slope);
       });
 }
