@@ -3,6 +3,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <stdexcept>
 #include <vector>
 
@@ -75,33 +77,18 @@ void backward_rows(const float* gt, const float* w, Index k, Index begin, Index 
 using ForwardKernel = void (*)(const float*, const float*, Index, Index, Index, Index, float*);
 using BackwardKernel = void (*)(const float*, const float*, Index, Index, Index, float*);
 
-template <int Rows>
-constexpr ForwardKernel forward_kernel() {
-  return forward_rows<Rows>;
+// Kernels by row count 1..16: entry r - 1 is the kernel for r rows.
+template <std::size_t... R>
+constexpr std::array<ForwardKernel, sizeof...(R)> forward_kernels(std::index_sequence<R...>) {
+  return {forward_rows<R + 1>...};
 }
-template <int Rows>
-constexpr BackwardKernel backward_kernel() {
-  return backward_rows<Rows>;
+template <std::size_t... R>
+constexpr std::array<BackwardKernel, sizeof...(R)> backward_kernels(std::index_sequence<R...>) {
+  return {backward_rows<R + 1>...};
 }
-
-// Kernels by row count 1..16.
-ForwardKernel forward_for(Index rows) {
-  static constexpr ForwardKernel table[kSkinnyMaxRows] = {
-      forward_kernel<1>(),  forward_kernel<2>(),  forward_kernel<3>(),  forward_kernel<4>(),
-      forward_kernel<5>(),  forward_kernel<6>(),  forward_kernel<7>(),  forward_kernel<8>(),
-      forward_kernel<9>(),  forward_kernel<10>(), forward_kernel<11>(), forward_kernel<12>(),
-      forward_kernel<13>(), forward_kernel<14>(), forward_kernel<15>(), forward_kernel<16>()};
-  return table[rows - 1];
-}
-
-BackwardKernel backward_for(Index rows) {
-  static constexpr BackwardKernel table[kSkinnyMaxRows] = {
-      backward_kernel<1>(),  backward_kernel<2>(),  backward_kernel<3>(),  backward_kernel<4>(),
-      backward_kernel<5>(),  backward_kernel<6>(),  backward_kernel<7>(),  backward_kernel<8>(),
-      backward_kernel<9>(),  backward_kernel<10>(), backward_kernel<11>(), backward_kernel<12>(),
-      backward_kernel<13>(), backward_kernel<14>(), backward_kernel<15>(), backward_kernel<16>()};
-  return table[rows - 1];
-}
+constexpr auto kRowCounts = std::make_index_sequence<kSkinnyMaxRows>();
+constexpr auto kForwardKernels = forward_kernels(kRowCounts);
+constexpr auto kBackwardKernels = backward_kernels(kRowCounts);
 
 void check_rows(Index rows) {
   if (rows < 1 || rows > kSkinnyMaxRows)
@@ -131,7 +118,7 @@ bool use_skinny(Index rows, Index n, Index k) {
 void skinny_times_transposed(const float* x, Index rows, const float* w, Index n, Index k,
                              float* y) {
   check_rows(rows);
-  const ForwardKernel kernel = forward_for(rows);
+  const ForwardKernel kernel = kForwardKernels[rows - 1];
   const int threads = threads_for(n, k);
   if (threads == 1) return kernel(x, w, n, k, 0, n, y);
 #pragma omp parallel num_threads(threads)
@@ -146,7 +133,7 @@ void skinny_times_add(const float* g, Index rows, const float* w, Index n, Index
   std::vector<float> gt(n * rows);
   for (Index r = 0; r < rows; ++r)
     for (Index j = 0; j < n; ++j) gt[j * rows + r] = g[r * n + j];
-  const BackwardKernel kernel = backward_for(rows);
+  const BackwardKernel kernel = kBackwardKernels[rows - 1];
   const int threads = threads_for(n, k);
   if (threads == 1) return kernel(gt.data(), w, k, 0, n, gx);
   // Each thread sums its share of w's rows into its own gx, added up after.
