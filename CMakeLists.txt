@@ -42,6 +42,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(OpenMP REQUIRED)
 
 add_subdirectory(model)
+add_subdirectory(sim_client)
 
 if(SLV_TESTS)
   enable_testing()

@@ -47,3 +47,7 @@ add_executable(test_learning slv/test_learning.cpp test_main.cpp)
 target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
+
+# The simulator client: success checks and layouts on fixed states.
+slv_add_test(test_sim_tasks sim/test_tasks.cpp)
+target_link_libraries(test_sim_tasks PRIVATE slv_sim)

@@ -1,0 +1,63 @@
+#include "layout.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace slv::sim {
+
+const char* colour_name(CubeColour c) {
+  switch (c) {
+    case CubeColour::Red:
+      return "red";
+    case CubeColour::Green:
+      return "green";
+    case CubeColour::Blue:
+      return "blue";
+  }
+  throw std::invalid_argument("unknown cube colour");
+}
+
+CubeColour parse_colour(const std::string& name) {
+  for (CubeColour c : {CubeColour::Red, CubeColour::Green, CubeColour::Blue})
+    if (name == colour_name(c)) return c;
+  throw std::invalid_argument("unknown cube colour \"" + name + "\" (red, green or blue)");
+}
+
+std::vector<Arrangement> all_arrangements() {
+  std::vector<Arrangement> out;
+  const int slots = static_cast<int>(kTrainingSlots.size());
+  for (int r = 0; r < slots; ++r)
+    for (int g = 0; g < slots; ++g)
+      for (int b = 0; b < slots; ++b)
+        if (r != g && g != b && r != b) out.push_back({r, g, b});
+  return out;
+}
+
+Layout layout_at_slots(const Arrangement& slots) {
+  Layout layout;
+  for (int c = 0; c < kCubes; ++c) {
+    if (slots[c] < 0 || slots[c] >= static_cast<int>(kTrainingSlots.size()))
+      throw std::invalid_argument("training slot out of range");
+    layout[c] = {kTrainingSlots[slots[c]].x, kTrainingSlots[slots[c]].y, 0.0};
+  }
+  return layout;
+}
+
+Layout random_test_layout(std::mt19937_64& rng) {
+  const TestRange& r = kTestRange;
+  std::uniform_real_distribution<double> x(r.x_min, r.x_max), y(r.y_min, r.y_max),
+      yaw(-r.yaw_max, r.yaw_max);
+  for (int attempt = 0; attempt < 1000; ++attempt) {
+    Layout layout;
+    for (CubePlacement& p : layout) p = {x(rng), y(rng), yaw(rng)};
+    bool apart = true;
+    for (int a = 0; a < kCubes; ++a)
+      for (int b = a + 1; b < kCubes; ++b)
+        apart = apart && std::hypot(layout[a].x - layout[b].x, layout[a].y - layout[b].y) >=
+                             r.min_distance;
+    if (apart) return layout;
+  }
+  throw std::runtime_error("the test range cannot hold three cubes this far apart");
+}
+
+}  // namespace slv::sim
