@@ -49,5 +49,5 @@ gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learni
 slv_add_test(test_bundle bundle/test_bundle.cpp)
 
 # The simulator client: success checks and layouts on fixed states.
-slv_add_test(test_sim_tasks sim/test_tasks.cpp)
+slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
