@@ -143,6 +143,8 @@ std::vector<EpisodeSpec> parse_episode_specs(const std::string& json_text) {
   } catch (const json::parse_error& e) {
     // Not e.what(): it quotes input bytes, which need not be valid UTF-8.
     throw SpecError("not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::exception&) {  // a number too large for a double, found by fuzzing
+    throw SpecError("not valid JSON (a number out of range)");
   }
   if (!doc.is_object() || doc.size() != 1 || !doc.contains("episodes") ||
       !doc["episodes"].is_array())

@@ -48,6 +48,11 @@ target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
 
-# The simulator client: success checks and layouts on fixed states.
+# The simulator client: success checks, layouts and episode specs on fixed
+# states; the scene's physics and kinematics; headless rendering.
 slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
+slv_add_test(test_sim_scene sim/test_scene.cpp)
+target_link_libraries(test_sim_scene PRIVATE slv_sim)
+slv_add_test(test_sim_renderer sim/test_renderer.cpp)
+target_link_libraries(test_sim_renderer PRIVATE slv_sim)

@@ -100,6 +100,7 @@ TEST(EpisodeSpec, RefusesMalformedFieldsByName) {
 TEST(EpisodeSpec, RefusesBadDocuments) {
   EXPECT_THROW(parse_episode_specs("{\"episodes\": [}"), SpecError);
   EXPECT_THROW(parse_episode_specs("[]"), SpecError);
+  EXPECT_THROW(parse_episode_specs("5555E5555"), SpecError);  // overflows a double
   EXPECT_THROW(parse_episode_specs("{\"episodes\": []}"), SpecError);
   const json e = valid_episode();
   EXPECT_THROW(parse_episode_specs(json{{"episodes", {e, e}}}.dump()), SpecError);  // id twice

@@ -1,0 +1,87 @@
+#include "runner.h"
+
+#include <chrono>
+
+namespace slv::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+}  // namespace
+
+EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy,
+                          const EpisodeSpec& spec, const RunOptions& options) {
+  EpisodeResult result;
+  result.id = spec.id;
+  result.goal = spec.goal;
+  result.instruction = spec.instruction;
+  scene.reset(spec.layout);
+  const WorldState start = scene.world_state();
+
+  double physics = 0, render = 0, act = 0;
+  int held = 0;
+  Verdict verdict{false, "the episode ran no step"};
+  for (int step = 0; step <= spec.step_limit; ++step) {
+    auto t0 = Clock::now();
+    const Image image = options.render_images ? renderer.render(scene.data(), "front",
+                                                                options.image_size,
+                                                                options.image_size)
+                                              : Image{};
+    auto t1 = Clock::now();
+    render += ms_between(t0, t1);
+    const Observation now{step, scene.joints(), &image, &scene};
+    result.joints.push_back(now.joints);
+    if (options.keep_frames && options.render_images) result.frames.push_back(image);
+    if (step == spec.step_limit) break;  // the last frame is recorded, not acted on
+
+    t0 = Clock::now();
+    if (step == 0) policy.begin(spec, now);
+    scene.set_targets(policy.act(now));
+    t1 = Clock::now();
+    scene.step_control();
+    const auto t2 = Clock::now();
+    act += ms_between(t0, t1);
+    physics += ms_between(t1, t2);
+    result.steps = step + 1;
+
+    verdict = judge(spec.goal, start, scene.world_state());
+    held = verdict.success ? held + 1 : 0;
+    if (held >= options.success_hold_steps) {
+      // Record the frame the success was judged on, then stop.
+      result.joints.push_back(scene.joints());
+      if (options.keep_frames && options.render_images)
+        result.frames.push_back(
+            renderer.render(scene.data(), "front", options.image_size, options.image_size));
+      break;
+    }
+  }
+  result.success = held >= options.success_hold_steps;
+  result.reason = verdict.reason;
+  if (!result.success && result.steps >= spec.step_limit)
+    result.reason = "step limit reached: " + verdict.reason;
+  const double n = std::max(1, result.steps);
+  result.physics_ms = physics / n;
+  result.render_ms = render / (n + 1);
+  result.policy_ms = act / n;
+  result.policy_report = policy.report();
+  return result;
+}
+
+nlohmann::json result_json(const EpisodeResult& r) {
+  nlohmann::json goal = {{"task", task_name(r.goal.task)}, {"cube", colour_name(r.goal.cube)}};
+  if (r.goal.task == Task::Stack) goal["base"] = colour_name(r.goal.base);
+  return {{"id", r.id},
+          {"goal", goal},
+          {"instruction", r.instruction},
+          {"success", r.success},
+          {"reason", r.reason},
+          {"steps", r.steps},
+          {"ms_per_step", {{"physics", r.physics_ms}, {"render", r.render_ms}, {"policy", r.policy_ms}}},
+          {"policy", r.policy_report}};
+}
+
+}  // namespace slv::sim

@@ -1,0 +1,49 @@
+// Runs one episode: reset the scene to the spec's layout, then at 10 Hz
+// render the front camera, ask the policy for joint targets, step the physics
+// and judge the task from the physics state. The episode succeeds once the
+// task's check has held for `success_hold_steps` control steps in a row (so a
+// cube passing through the goal does not count) and fails at the step limit
+// with the last check's reason.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "episode_spec.h"
+#include "policy.h"
+#include "renderer.h"
+#include "scene.h"
+
+namespace slv::sim {
+
+struct RunOptions {
+  int image_size = 64;         // the model's camera image
+  int success_hold_steps = 5;  // 0.5 s
+  bool keep_frames = false;    // keep every front image (datasets, contact sheets)
+  // Render the front camera at all: a policy that reads only the scene (the
+  // scripted expert) runs about 10x faster without it.
+  bool render_images = true;
+};
+
+struct EpisodeResult {
+  std::string id;
+  TaskGoal goal;
+  std::string instruction;
+  bool success = false;
+  std::string reason;
+  int steps = 0;
+  // Per control step, measured over the episode (ms).
+  double physics_ms = 0, render_ms = 0, policy_ms = 0;
+  std::vector<Joints> joints;  // measured at each control step, before acting
+  std::vector<Image> frames;   // the front images, with keep_frames
+  nlohmann::json policy_report;
+};
+
+EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy,
+                          const EpisodeSpec& spec, const RunOptions& options = {});
+
+// The result file's JSON (no frames or joint trajectories).
+nlohmann::json result_json(const EpisodeResult& result);
+
+}  // namespace slv::sim
