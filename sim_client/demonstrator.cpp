@@ -14,7 +14,7 @@ constexpr double kLiftHeight = 0.15;
 constexpr double kCarryHeight = 0.12;
 constexpr double kReleaseGap = 0.005;  // Stack: the held cube's bottom above the base's top
 constexpr double kPushHeight = 0.038;  // Roll: push point, 3/4 up the cube (tips, not slides)
-constexpr double kPushReach = 0.025;   // Roll: how far past the cube's near face the push goes
+constexpr double kPushReach = 0.035;   // Roll: how far past the cube's near face the push goes
 constexpr double kHomeYaw = M_PI / 2;  // the home posture's hand yaw
 
 // Variation drawn per episode, so that no two demonstrations are alike.
