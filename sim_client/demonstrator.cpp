@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-
 namespace slv::sim {
 namespace {
 
@@ -20,7 +19,8 @@ constexpr double kHomeYaw = M_PI / 2;  // the home posture's hand yaw
 // Variation drawn per episode, so that no two demonstrations are alike.
 class Style {
  public:
-  explicit Style(uint64_t seed) : rng_(seed), pace_(std::uniform_real_distribution<>(0.8, 1.25)(rng_)) {}
+  explicit Style(uint64_t seed)
+      : rng_(seed), pace_(std::uniform_real_distribution<>(0.8, 1.25)(rng_)) {}
 
   int steps(int nominal) {
     return std::max(1, static_cast<int>(std::lround(nominal * pace_)) + extra_(rng_));
@@ -42,7 +42,9 @@ class Style {
   std::uniform_int_distribution<> extra_{0, 2};
 };
 
-Eigen::Vector3d at_height(const Eigen::Vector3d& xy, double z) { return {xy.x(), xy.y(), z}; }
+Eigen::Vector3d at_height(const Eigen::Vector3d& xy, double z) {
+  return {xy.x(), xy.y(), z};
+}
 
 // The cube's yaw about the vertical (its rotation's x axis in the table plane).
 double cube_yaw(const Scene& scene, CubeColour c) {
@@ -66,7 +68,9 @@ double clearance(const Scene& scene, CubeColour self, const Eigen::Vector2d& fro
   return nearest;
 }
 
-Eigen::Vector2d unit(double angle) { return {std::cos(angle), std::sin(angle)}; }
+Eigen::Vector2d unit(double angle) {
+  return {std::cos(angle), std::sin(angle)};
+}
 
 // The hand yaw to grasp `cube` with: of the two finger axes that grip it
 // square, the one whose open fingers pass farther from the other cubes, the
@@ -164,7 +168,9 @@ std::vector<Waypoint> plan_roll(const Scene& scene, const TaskGoal& goal, Style&
 }
 
 // Minimum-jerk progress along a segment, 0 at its start and 1 at its end.
-double min_jerk(double t) { return t * t * t * (10 - 15 * t + 6 * t * t); }
+double min_jerk(double t) {
+  return t * t * t * (10 - 15 * t + 6 * t * t);
+}
 
 }  // namespace
 

@@ -30,10 +30,10 @@
 namespace slv::sim {
 
 struct Waypoint {
-  Eigen::Vector3d tcp;  // where the segment ends, world frame
-  double yaw = 0;       // hand yaw at the end (rad, as in gripper_down_rotation)
+  Eigen::Vector3d tcp;            // where the segment ends, world frame
+  double yaw = 0;                 // hand yaw at the end (rad, as in gripper_down_rotation)
   double gripper = kGripperOpen;  // finger opening at the end (m)
-  int steps = 1;        // control steps the segment takes
+  int steps = 1;                  // control steps the segment takes
   Eigen::Vector3d bow = Eigen::Vector3d::Zero();  // sideways offset at the segment's middle
 };
 
@@ -53,7 +53,7 @@ class Demonstrator {
  private:
   InverseKinematics ik_;
   std::vector<Waypoint> plan_;
-  Waypoint start_;   // where the current segment began
+  Waypoint start_;  // where the current segment began
   size_t segment_ = 0;
   int step_in_segment_ = 0;
   ArmAngles last_arm_{};  // the IK seed: the previous solution

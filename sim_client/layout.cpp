@@ -5,21 +5,19 @@
 
 namespace slv::sim {
 
+namespace {
+constexpr const char* kColourNames[kCubes] = {"red", "green", "blue"};  // by CubeColour
+}  // namespace
+
 const char* colour_name(CubeColour c) {
-  switch (c) {
-    case CubeColour::Red:
-      return "red";
-    case CubeColour::Green:
-      return "green";
-    case CubeColour::Blue:
-      return "blue";
-  }
-  throw std::invalid_argument("unknown cube colour");
+  const int i = static_cast<int>(c);
+  if (i < 0 || i >= kCubes) throw std::invalid_argument("unknown cube colour");
+  return kColourNames[i];
 }
 
 CubeColour parse_colour(const std::string& name) {
-  for (CubeColour c : {CubeColour::Red, CubeColour::Green, CubeColour::Blue})
-    if (name == colour_name(c)) return c;
+  for (int i = 0; i < kCubes; ++i)
+    if (name == kColourNames[i]) return static_cast<CubeColour>(i);
   throw std::invalid_argument("unknown cube colour \"" + name + "\" (red, green or blue)");
 }
 
@@ -53,8 +51,8 @@ Layout random_test_layout(std::mt19937_64& rng) {
     bool apart = true;
     for (int a = 0; a < kCubes; ++a)
       for (int b = a + 1; b < kCubes; ++b)
-        apart = apart && std::hypot(layout[a].x - layout[b].x, layout[a].y - layout[b].y) >=
-                             r.min_distance;
+        apart = apart &&
+                std::hypot(layout[a].x - layout[b].x, layout[a].y - layout[b].y) >= r.min_distance;
     if (apart) return layout;
   }
   throw std::runtime_error("the test range cannot hold three cubes this far apart");

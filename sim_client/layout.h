@@ -23,7 +23,7 @@ namespace slv::sim {
 
 enum class CubeColour { Red = 0, Green = 1, Blue = 2 };
 constexpr int kCubes = 3;
-const char* colour_name(CubeColour c);           // "red", "green", "blue"
+const char* colour_name(CubeColour c);             // "red", "green", "blue"
 CubeColour parse_colour(const std::string& name);  // throws std::invalid_argument
 
 struct CubePlacement {

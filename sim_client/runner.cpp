@@ -13,8 +13,8 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
 
 }  // namespace
 
-EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy,
-                          const EpisodeSpec& spec, const RunOptions& options) {
+EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
+                          const RunOptions& options) {
   EpisodeResult result;
   result.id = spec.id;
   result.goal = spec.goal;
@@ -27,10 +27,10 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy,
   Verdict verdict{false, "the episode ran no step"};
   for (int step = 0; step <= spec.step_limit; ++step) {
     auto t0 = Clock::now();
-    const Image image = options.render_images ? renderer.render(scene.data(), "front",
-                                                                options.image_size,
-                                                                options.image_size)
-                                              : Image{};
+    const Image image =
+        options.render_images
+            ? renderer.render(scene.data(), "front", options.image_size, options.image_size)
+            : Image{};
     auto t1 = Clock::now();
     render += ms_between(t0, t1);
     const Observation now{step, scene.joints(), &image, &scene};
@@ -80,7 +80,8 @@ nlohmann::json result_json(const EpisodeResult& r) {
           {"success", r.success},
           {"reason", r.reason},
           {"steps", r.steps},
-          {"ms_per_step", {{"physics", r.physics_ms}, {"render", r.render_ms}, {"policy", r.policy_ms}}},
+          {"ms_per_step",
+           {{"physics", r.physics_ms}, {"render", r.render_ms}, {"policy", r.policy_ms}}},
           {"policy", r.policy_report}};
 }
 

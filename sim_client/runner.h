@@ -40,8 +40,8 @@ struct EpisodeResult {
   nlohmann::json policy_report;
 };
 
-EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy,
-                          const EpisodeSpec& spec, const RunOptions& options = {});
+EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
+                          const RunOptions& options = {});
 
 // The result file's JSON (no frames or joint trajectories).
 nlohmann::json result_json(const EpisodeResult& result);

@@ -7,6 +7,8 @@
 namespace slv::sim {
 namespace {
 
+constexpr const char* kTaskNames[] = {"lift", "roll", "stack"};  // by Task
+
 constexpr std::array<CubeColour, kCubes> kColours = {CubeColour::Red, CubeColour::Green,
                                                      CubeColour::Blue};
 
@@ -29,7 +31,9 @@ bool on_table(const CubeState& c, const Thresholds& t) {
   return std::abs(c.position.z() - t.half_size) <= t.on_table_tolerance;
 }
 
-std::string colour(CubeColour c) { return colour_name(c); }
+std::string colour(CubeColour c) {
+  return colour_name(c);
+}
 
 // The first cube other than those the task may move that has moved, as a
 // failure; empty when none has.
@@ -47,7 +51,8 @@ Verdict judge_lift(const TaskGoal& goal, const WorldState& now, const Thresholds
   const CubeState& cube = now[goal.cube];
   const double height = cube.position.z() - t.half_size;
   if (!cube.grasped) return {false, "the " + colour(goal.cube) + " cube is not held"};
-  if (height < t.lift_height) return {false, "the " + colour(goal.cube) + " cube is not high enough"};
+  if (height < t.lift_height)
+    return {false, "the " + colour(goal.cube) + " cube is not high enough"};
   return {true, "the " + colour(goal.cube) + " cube is held above the table"};
 }
 
@@ -89,20 +94,15 @@ Verdict judge_roll(const TaskGoal& goal, const WorldState& start, const WorldSta
 }  // namespace
 
 const char* task_name(Task t) {
-  switch (t) {
-    case Task::Lift:
-      return "lift";
-    case Task::Roll:
-      return "roll";
-    case Task::Stack:
-      return "stack";
-  }
-  throw std::invalid_argument("unknown task");
+  const int i = static_cast<int>(t);
+  if (i < 0 || i >= static_cast<int>(std::size(kTaskNames)))
+    throw std::invalid_argument("unknown task");
+  return kTaskNames[i];
 }
 
 Task parse_task(const std::string& name) {
-  for (Task t : {Task::Lift, Task::Roll, Task::Stack})
-    if (name == task_name(t)) return t;
+  for (size_t i = 0; i < std::size(kTaskNames); ++i)
+    if (name == kTaskNames[i]) return static_cast<Task>(i);
   throw std::invalid_argument("unknown task \"" + name + "\" (lift, roll or stack)");
 }
 

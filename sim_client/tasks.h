@@ -27,7 +27,7 @@
 namespace slv::sim {
 
 enum class Task { Lift, Roll, Stack };
-const char* task_name(Task t);           // "lift", "roll", "stack"
+const char* task_name(Task t);             // "lift", "roll", "stack"
 Task parse_task(const std::string& name);  // throws std::invalid_argument
 
 struct TaskGoal {

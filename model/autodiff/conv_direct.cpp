@@ -7,12 +7,14 @@
 namespace slv::detail {
 namespace {
 
-constexpr Index kChannelBlock = 8;  // output channels per register block
+constexpr Index kChannelBlock = 8;         // output channels per register block
 constexpr Index kColumnBlock = kVecWidth;  // output columns per register block: one vector
 
 // Output channels are split into blocks of at most 8, as even as possible
 // (18 = 6 + 6 + 6, not 8 + 8 + 2), so that no block is nearly empty.
-Index channel_blocks(Index out_channels) { return (out_channels + kChannelBlock - 1) / kChannelBlock; }
+Index channel_blocks(Index out_channels) {
+  return (out_channels + kChannelBlock - 1) / kChannelBlock;
+}
 Index block_first(Index out_channels, Index block) {
   return out_channels * block / channel_blocks(out_channels);
 }
@@ -23,7 +25,8 @@ std::vector<float> pack_weights(const float* w, Index out_channels, Index taps) 
   const Index blocks = channel_blocks(out_channels);
   std::vector<float> packed(blocks * taps * kChannelBlock, 0.0f);
   for (Index block = 0; block < blocks; ++block) {
-    for (Index o = block_first(out_channels, block); o < block_first(out_channels, block + 1); ++o) {
+    for (Index o = block_first(out_channels, block); o < block_first(out_channels, block + 1);
+         ++o) {
       const Index lane = o - block_first(out_channels, block);
       for (Index t = 0; t < taps; ++t)
         packed[(block * taps + t) * kChannelBlock + lane] = w[o * taps + t];
@@ -36,7 +39,9 @@ std::vector<float> pack_weights(const float* w, Index out_channels, Index taps) 
 // at 16 or fewer, so that a block with few channels still does several FMAs
 // per weight loaded.
 constexpr int kMaxRowBlock = 8;
-constexpr int rows_for(int count) { return count <= 2 ? 8 : count <= 4 ? 4 : 2; }
+constexpr int rows_for(int count) {
+  return count <= 2 ? 8 : count <= 4 ? 4 : 2;
+}
 
 using Accumulators = Vec[kMaxRowBlock][kChannelBlock];
 
@@ -85,7 +90,9 @@ DirectConv::DirectConv(const float* weight, Index out_channels, Index channels, 
       kernel_(kernel),
       packed_(pack_weights(weight, out_channels, channels * kernel * kernel)) {}
 
-bool DirectConv::applies(Index out_width) { return out_width >= kColumnBlock; }
+bool DirectConv::applies(Index out_width) {
+  return out_width >= kColumnBlock;
+}
 
 void DirectConv::apply(const float* src, Index height, Index width, float* dst,
                        bool accumulate) const {

@@ -17,7 +17,9 @@ inline Vec load(const float* p) {
   return v;
 }
 
-inline void store(float* p, const Vec& v) { std::memcpy(p, &v, sizeof v); }
+inline void store(float* p, const Vec& v) {
+  std::memcpy(p, &v, sizeof v);
+}
 
 inline float horizontal_sum(const Vec& v) {
   float s = 0.0f;

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <array>
-#include <utility>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "autodiff/simd.h"
@@ -91,8 +91,7 @@ constexpr auto kForwardKernels = forward_kernels(kRowCounts);
 constexpr auto kBackwardKernels = backward_kernels(kRowCounts);
 
 void check_rows(Index rows) {
-  if (rows < 1 || rows > kSkinnyMaxRows)
-    throw std::logic_error("skinny GEMM takes 1 to 16 rows");
+  if (rows < 1 || rows > kSkinnyMaxRows) throw std::logic_error("skinny GEMM takes 1 to 16 rows");
 }
 
 // Threads worth using for a w of n x k: below about 64k weights a parallel

@@ -59,8 +59,7 @@ TEST(SkinnyGemm, LinearUsesItForLargeWeightsWithTheSameResults) {
   ASSERT_TRUE(detail::use_skinny(rows, n, k));
   const MatrixXdRow x = random_matrix(rows, k, 5), w = random_matrix(n, k, 6),
                     b = random_matrix(1, n, 7), r = random_matrix(rows, n, 8);
-  Var xv(Tensor({rows, k}, Eigen::Map<const Eigen::ArrayXf>(as_floats(x).data(), x.size())),
-         true);
+  Var xv(Tensor({rows, k}, Eigen::Map<const Eigen::ArrayXf>(as_floats(x).data(), x.size())), true);
   const Var wv(Tensor({n, k}, Eigen::Map<const Eigen::ArrayXf>(as_floats(w).data(), w.size())));
   const Var bv(Tensor({n}, Eigen::Map<const Eigen::ArrayXf>(as_floats(b).data(), n)));
   Tape tape;
@@ -69,7 +68,8 @@ TEST(SkinnyGemm, LinearUsesItForLargeWeightsWithTheSameResults) {
     Recording on(tape);
     y = ops::linear(xv, wv, bv);
   }
-  tape.backward(y, Tensor({rows, n}, Eigen::Map<const Eigen::ArrayXf>(as_floats(r).data(), r.size())));
+  tape.backward(y,
+                Tensor({rows, n}, Eigen::Map<const Eigen::ArrayXf>(as_floats(r).data(), r.size())));
   const MatrixXdRow expected_y = (x * w.transpose()).rowwise() + b.row(0);
   const Tensor& yt = y.value();
   EXPECT_LT(relative_error(std::vector<float>(yt.ptr(), yt.ptr() + yt.numel()), expected_y), 1e-5);

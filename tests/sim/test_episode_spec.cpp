@@ -18,7 +18,9 @@ json valid_episode() {
     "instruction": "put the red block on the green one", "seed": 7, "step_limit": 200})");
 }
 
-std::string spec_with(const json& episode) { return json{{"episodes", {episode}}}.dump(); }
+std::string spec_with(const json& episode) {
+  return json{{"episodes", {episode}}}.dump();
+}
 
 TEST(EpisodeSpec, ParsesEveryFieldAndRoundTrips) {
   const std::vector<EpisodeSpec> specs = parse_episode_specs(spec_with(valid_episode()));
@@ -71,9 +73,15 @@ TEST(EpisodeSpec, RefusesMalformedFieldsByName) {
        "episodes[0].layout.blue: is missing"},
       {"off the table", [](json& e) { e["layout"]["green"][0] = 1.5; },
        "episodes[0].layout.green[0]: must lie in [0.25, 0.8], got 1.5"},
-      {"not a triple", [](json& e) { e["layout"]["red"] = {0.5, 0.1}; },
+      {"not a triple",
+       [](json& e) {
+         e["layout"]["red"] = {0.5, 0.1};
+       },
        "episodes[0].layout.red: must be [x, y, yaw]"},
-      {"overlap", [](json& e) { e["layout"]["blue"] = {0.46, -0.13, 0.0}; },
+      {"overlap",
+       [](json& e) {
+         e["layout"]["blue"] = {0.46, -0.13, 0.0};
+       },
        "episodes[0].layout: the red and blue cubes overlap (centres under 6 cm apart)"},
       {"negative seed", [](json& e) { e["seed"] = -1; },
        "episodes[0].seed: must be a non-negative integer"},

@@ -82,7 +82,8 @@ TEST(Stack, FailsWhenHeldBesideTheBaseMovingOrOnTheWrongCube) {
   EXPECT_EQ(judge(kStackRedOnGreen, start, touching).reason, "the gripper has not let go");
 
   WorldState beside = start;  // set down next to the base
-  beside[CubeColour::Red].position = start[CubeColour::Green].position + Eigen::Vector3d(0, 0.05, 0);
+  beside[CubeColour::Red].position =
+      start[CubeColour::Green].position + Eigen::Vector3d(0, 0.05, 0);
   EXPECT_EQ(judge(kStackRedOnGreen, start, beside).reason, "the red cube is not on the green cube");
 
   WorldState sliding = stacked;
@@ -113,8 +114,7 @@ TEST(Roll, PassesWhenTheCubeRestsOnAnotherFace) {
 
   // A cube that started turned about the vertical still counts its own top face.
   WorldState turned = start;
-  const Eigen::Matrix3d yaw =
-      Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   turned[CubeColour::Blue].rotation = yaw;
   WorldState rolled = turned;
   rolled[CubeColour::Blue].rotation = yaw * about_x(-M_PI / 2);
