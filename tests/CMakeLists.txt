@@ -54,5 +54,11 @@ slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
 slv_add_test(test_sim_scene sim/test_scene.cpp)
 target_link_libraries(test_sim_scene PRIVATE slv_sim)
-slv_add_test(test_sim_renderer sim/test_renderer.cpp)
-target_link_libraries(test_sim_renderer PRIVATE slv_sim)
+# Mesa's driver, which EGL loads and unloads again, leaves 112 bytes behind in
+# a module the leak checker can then no longer name, so no suppression can
+# match it: the renderer's tests run without leak detection (the sanitizer
+# pass still checks their memory accesses).
+add_executable(test_sim_renderer sim/test_renderer.cpp test_main.cpp)
+target_link_libraries(test_sim_renderer PRIVATE slv_sim slv_model GTest::gtest GTest::gmock)
+gtest_discover_tests(test_sim_renderer DISCOVERY_TIMEOUT 60
+                     PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
