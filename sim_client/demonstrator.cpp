@@ -58,7 +58,7 @@ double cube_yaw(const Scene& scene, CubeColour c) {
 double clearance(const Scene& scene, CubeColour self, const Eigen::Vector2d& from,
                  const Eigen::Vector2d& direction, double reach, bool both_ways) {
   double nearest = 1.0;
-  for (CubeColour other : {CubeColour::Red, CubeColour::Green, CubeColour::Blue}) {
+  for (CubeColour other : kAllColours) {
     if (other == self) continue;
     const Eigen::Vector2d d = scene.cube_position(other).head<2>() - from;
     const double along = d.dot(direction);

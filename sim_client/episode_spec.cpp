@@ -20,9 +20,6 @@ constexpr double kPlaceXMin = 0.25, kPlaceXMax = 0.80, kPlaceYMax = 0.35;
 constexpr double kMinCentreDistance = 0.06;
 
 constexpr const char* kColourChoices = "red, green or blue";
-constexpr std::array<CubeColour, kCubes> kColours = {CubeColour::Red, CubeColour::Green,
-                                                     CubeColour::Blue};
-
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
   throw SpecError(where + ": " + what);
 }
@@ -66,7 +63,7 @@ Layout parse_layout(const json& v, const std::string& where) {
     if (key != "red" && key != "green" && key != "blue") fail(where, "unknown cube " + brief(key));
   }
   Layout layout;
-  for (CubeColour c : kColours) {
+  for (CubeColour c : kAllColours) {
     const std::string at = where + "." + colour_name(c);
     if (!v.contains(colour_name(c))) fail(at, "is missing");
     const json& p = v.at(colour_name(c));
@@ -78,8 +75,8 @@ Layout parse_layout(const json& v, const std::string& where) {
   for (int a = 0; a < kCubes; ++a) {
     for (int b = a + 1; b < kCubes; ++b) {
       if (std::hypot(layout[a].x - layout[b].x, layout[a].y - layout[b].y) < kMinCentreDistance) {
-        fail(where, std::string("the ") + colour_name(kColours[a]) + " and " +
-                        colour_name(kColours[b]) + " cubes overlap (centres under 6 cm apart)");
+        fail(where, std::string("the ") + colour_name(kAllColours[a]) + " and " +
+                        colour_name(kAllColours[b]) + " cubes overlap (centres under 6 cm apart)");
       }
     }
   }
@@ -178,7 +175,7 @@ std::string episode_specs_json(const std::vector<EpisodeSpec>& specs) {
   json episodes = json::array();
   for (const EpisodeSpec& s : specs) {
     json layout;
-    for (CubeColour c : kColours) {
+    for (CubeColour c : kAllColours) {
       const CubePlacement& p = s.layout[static_cast<int>(c)];
       layout[colour_name(c)] = {p.x, p.y, p.yaw};
     }

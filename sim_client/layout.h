@@ -23,6 +23,8 @@ namespace slv::sim {
 
 enum class CubeColour { Red = 0, Green = 1, Blue = 2 };
 constexpr int kCubes = 3;
+constexpr std::array<CubeColour, kCubes> kAllColours = {CubeColour::Red, CubeColour::Green,
+                                                        CubeColour::Blue};
 const char* colour_name(CubeColour c);             // "red", "green", "blue"
 CubeColour parse_colour(const std::string& name);  // throws std::invalid_argument
 

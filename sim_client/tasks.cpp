@@ -9,9 +9,6 @@ namespace {
 
 constexpr const char* kTaskNames[] = {"lift", "roll", "stack"};  // by Task
 
-constexpr std::array<CubeColour, kCubes> kColours = {CubeColour::Red, CubeColour::Green,
-                                                     CubeColour::Blue};
-
 // The angle of the rotation that takes `from` to `to`.
 double angle_between(const Eigen::Matrix3d& from, const Eigen::Matrix3d& to) {
   return Eigen::AngleAxisd(from.transpose() * to).angle();
@@ -39,7 +36,7 @@ std::string colour(CubeColour c) {
 // failure; empty when none has.
 std::string wrong_cube_moved(const TaskGoal& goal, const WorldState& start, const WorldState& now,
                              const Thresholds& t) {
-  for (CubeColour c : kColours) {
+  for (CubeColour c : kAllColours) {
     if (c == goal.cube) continue;
     if (goal.task == Task::Stack && c == goal.base) continue;  // judged on its own below
     if (moved(start[c], now[c], t)) return "the " + colour(c) + " cube was moved";

@@ -23,9 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::array<CubeColour, kCubes> kColours = {CubeColour::Red, CubeColour::Green,
-                                                     CubeColour::Blue};
-
 // Every subcommand loads the scene from here.
 std::string scene_path = default_scene_path();
 
@@ -75,7 +72,7 @@ void specs(const SpecArgs& a) {
   std::vector<EpisodeSpec> out;
   for (int i = 0; i < a.count; ++i) {
     EpisodeSpec s;
-    std::array<CubeColour, kCubes> order = kColours;
+    std::array<CubeColour, kCubes> order = kAllColours;
     std::shuffle(order.begin(), order.end(), rng);
     s.goal = {task, order[0], task == Task::Stack ? order[1] : order[0]};
     s.layout = random_layout(a.positions, rng);
