@@ -23,12 +23,14 @@ struct DTypeInfo {
   const char* name;
   uint64_t size;  // bytes per element
 };
-constexpr DTypeInfo kDTypes[] = {
-    {DType::F32, "F32", 4}, {DType::F16, "F16", 2}, {DType::BF16, "BF16", 2}};
+constexpr DTypeInfo kDTypes[] = {{DType::F32, "F32", 4},
+                                  {DType::F16, "F16", 2},
+                                  {DType::BF16, "BF16", 2},
+                                  {DType::U8, "U8", 1}};
 
 // Valid in the format but not convertible here; told apart from typos in the error message.
 constexpr const char* kUnsupportedDTypes[] = {
-    "BOOL",        "U8",  "I8",  "F8_E5M2", "F8_E4M3", "F8_E8M0", "F8_E4M3FNUZ",
+    "BOOL",        "I8",  "F8_E5M2", "F8_E4M3", "F8_E8M0", "F8_E4M3FNUZ",
     "F8_E5M2FNUZ", "I16", "U16", "I32",     "U32",     "C64",     "F64",
     "I64",         "U64", "F4",  "F6_E2M3", "F6_E3M2"};
 
@@ -96,7 +98,7 @@ DType parse_dtype(const std::string& name, const std::string& dtype) {
   const bool valid = std::any_of(std::begin(kUnsupportedDTypes), std::end(kUnsupportedDTypes),
                                  [&](const char* s) { return dtype == s; });
   fail_tensor(name, (valid ? "unsupported dtype '" : "unknown dtype '") + dtype +
-                        "' (only F32, F16 and BF16 can be read)");
+                        "' (only F32, F16, BF16 and U8 can be read)");
 }
 
 bool all_unsigned(const json& array) {
@@ -190,6 +192,7 @@ json parse_header(const uint8_t* text, size_t size) {
 
 float decode_element(DType dtype, const uint8_t* p) {
   if (dtype == DType::F32) return bit_cast<float>(load_le<uint32_t>(p));
+  if (dtype == DType::U8) return float(p[0]);
   const uint16_t bits = load_le<uint16_t>(p);
   // BF16 is the top half of a float32.
   return dtype == DType::F16 ? half_to_float(bits) : bit_cast<float>(uint32_t{bits} << 16);
@@ -300,26 +303,33 @@ SafetensorsFile load_safetensors(const std::string& path) {
   }
 }
 
-std::vector<uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& tensors,
-                                           const std::map<std::string, std::string>& metadata,
-                                           DType dtype) {
-  if (dtype != DType::F32 && dtype != DType::F16) fail("can only write F32 or F16 tensors");
-  const DTypeInfo& type = info(dtype);
-  // The reference writer orders by dtype alignment, then name; with one dtype for all tensors that
-  // is name order, which the map already iterates in.
+std::vector<uint8_t> serialize_safetensors(const std::map<std::string, StoredTensor>& tensors,
+                                           const std::map<std::string, std::string>& metadata) {
+  std::vector<std::pair<std::string, StoredTensor>> order(tensors.begin(), tensors.end());
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+    return info(a.second.dtype).size > info(b.second.dtype).size;  // names stay sorted within
+  });
   json header = json::object();
   if (!metadata.empty()) header[kMetadataKey] = metadata;
   uint64_t offset = 0;
-  for (const auto& [name, t] : tensors) {
+  for (const auto& [name, stored] : order) {
+    const Tensor& t = *stored.tensor;
     if (name == kMetadataKey) fail("'__metadata__' is reserved and cannot name a tensor");
+    if (stored.dtype == DType::BF16) fail_tensor(name, "BF16 can be read but not written");
     if (std::any_of(t.shape.begin(), t.shape.end(), [](Index d) { return d < 0; }) ||
         t.data.size() != numel(t.shape)) {
       fail_tensor(name, "holds " + std::to_string(t.data.size()) +
                             " values, which does not fit shape " + to_string(t.shape));
     }
-    const uint64_t bytes = uint64_t(t.data.size()) * type.size;
-    header[name] = {
-        {"dtype", type.name}, {"shape", t.shape}, {"data_offsets", {offset, offset + bytes}}};
+    if (stored.dtype == DType::U8 &&
+        !std::all_of(t.data.begin(), t.data.end(),
+                     [](float v) { return v >= 0 && v <= 255 && v == std::floor(v); })) {
+      fail_tensor(name, "U8 holds integers 0..255 only");
+    }
+    const uint64_t bytes = uint64_t(t.data.size()) * info(stored.dtype).size;
+    header[name] = {{"dtype", info(stored.dtype).name},
+                    {"shape", t.shape},
+                    {"data_offsets", {offset, offset + bytes}}};
     offset += bytes;
   }
   std::string text;
@@ -334,26 +344,44 @@ std::vector<uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& 
   store_le<uint64_t>(out.data(), text.size());
   std::memcpy(out.data() + 8, text.data(), text.size());
   uint8_t* dst = out.data() + 8 + text.size();
-  for (const auto& [name, t] : tensors) {
-    for (float v : t.data) {
-      if (dtype == DType::F32) {
-        store_le(dst, bit_cast<uint32_t>(v));
-      } else {
-        store_le(dst, float_to_half(v));
+  for (const auto& [name, stored] : order) {
+    for (float v : stored.tensor->data) {
+      switch (stored.dtype) {
+        case DType::F32: store_le(dst, bit_cast<uint32_t>(v)); break;
+        case DType::F16: store_le(dst, float_to_half(v)); break;
+        default: *dst = static_cast<uint8_t>(v); break;  // U8, checked above
       }
-      dst += type.size;
+      dst += info(stored.dtype).size;
     }
   }
   return out;
 }
 
-void save_safetensors(const std::string& path, const std::map<std::string, Tensor>& tensors,
-                      const std::map<std::string, std::string>& metadata, DType dtype) {
-  const std::vector<uint8_t> bytes = serialize_safetensors(tensors, metadata, dtype);
+std::vector<uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& tensors,
+                                           const std::map<std::string, std::string>& metadata,
+                                           DType dtype) {
+  std::map<std::string, StoredTensor> stored;
+  for (const auto& [name, t] : tensors) stored.emplace(name, StoredTensor{&t, dtype});
+  return serialize_safetensors(stored, metadata);
+}
+
+namespace {
+void write_file(const std::string& path, const std::vector<uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
   out.close();
   if (!out) fail("cannot write '" + path + "'");
+}
+}  // namespace
+
+void save_safetensors(const std::string& path, const std::map<std::string, StoredTensor>& tensors,
+                      const std::map<std::string, std::string>& metadata) {
+  write_file(path, serialize_safetensors(tensors, metadata));
+}
+
+void save_safetensors(const std::string& path, const std::map<std::string, Tensor>& tensors,
+                      const std::map<std::string, std::string>& metadata, DType dtype) {
+  write_file(path, serialize_safetensors(tensors, metadata, dtype));
 }
 
 }  // namespace slv

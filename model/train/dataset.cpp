@@ -1,6 +1,5 @@
 #include "train/dataset.h"
 
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -57,49 +56,12 @@ void check_tensors(const fs::path& file, const DatasetSequence& s, Index image_s
   }
 }
 
-// io/safetensors writes one dtype per file, and a sequence mixes F16 frames with F32 joints, so
-// the file is laid out here. F32 comes first: the reference writer orders by alignment, then name.
 std::vector<uint8_t> serialize_sequence(const DatasetSequence& s) {
-  struct Entry {
-    const char* name;
-    const Tensor& tensor;
-    bool half;
-  };
-  const Entry entries[] = {{"joints", s.joints, false},
-                           {"images", s.images, true},
-                           {"masks_b", s.masks_b, true},
-                           {"masks_c", s.masks_c, true}};
-  json header = json::object();
-  uint64_t offset = 0;
-  for (const Entry& e : entries) {
-    const uint64_t bytes = uint64_t(e.tensor.numel()) * (e.half ? 2 : 4);
-    header[e.name] = {{"dtype", e.half ? "F16" : "F32"},
-                      {"shape", e.tensor.shape},
-                      {"data_offsets", {offset, offset + bytes}}};
-    offset += bytes;
-  }
-  std::string text = header.dump();
-  text.append((8 - text.size() % 8) % 8, ' ');  // the reference writer's 8-byte alignment
-
-  std::vector<uint8_t> out;
-  out.reserve(8 + text.size() + offset);
-  const auto put_le = [&out](uint64_t value, int bytes) {
-    for (int i = 0; i < bytes; ++i) out.push_back(static_cast<uint8_t>(value >> (8 * i)));
-  };
-  put_le(text.size(), 8);
-  out.insert(out.end(), text.begin(), text.end());
-  for (const Entry& e : entries) {
-    for (float v : e.tensor.data) {
-      if (e.half) {
-        put_le(float_to_half(v), 2);
-      } else {
-        uint32_t bits;
-        std::memcpy(&bits, &v, sizeof bits);
-        put_le(bits, 4);
-      }
-    }
-  }
-  return out;
+  return serialize_safetensors({{"joints", {&s.joints, DType::F32}},
+                                {"images", {&s.images, DType::F16}},
+                                {"masks_b", {&s.masks_b, DType::F16}},
+                                {"masks_c", {&s.masks_c, DType::F16}}},
+                               {});
 }
 
 std::string sequence_file_name(size_t i) {

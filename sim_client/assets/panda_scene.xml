@@ -103,9 +103,10 @@
             conaffinity="0" material="table_mat"/>
     </body>
 
-    <!-- The model's 64x64 view: from beyond the far edge of the work area, looking back at it and
-         the robot, tilted down so that x 0.3..0.7, y -0.25..0.25 and the hand above fill it. -->
-    <camera name="front" pos="1.3 0 0.85" xyaxes="0 1 0 -0.6306 0 0.7761" fovy="50"/>
+    <!-- The model's 64x64 view: from beyond the far edge of the work area, 45 degrees down onto it,
+         so that the test range (x 0.40..0.62, y -0.2..0.2), the hand above it and the hand at home
+         fill the image; a 4 cm cube covers about 15 pixels of the 64x64 image. -->
+    <camera name="front" pos="1.1 0 0.8" xyaxes="0 1 0 -0.7071 0 0.7071" fovy="42"/>
     <!-- The video view: from the front, off to the robot's right; the whole robot and table. -->
     <camera name="video" pos="1.45 -1.15 1.05" xyaxes="0.7071 0.7071 0 -0.3121 0.3121 0.8973"
             fovy="45"/>

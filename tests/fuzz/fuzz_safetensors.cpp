@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const slv::SafetensorsError&) {
     return 0;
   }
-  // Whatever parses must survive an F32 round trip through the writer bit for bit (F16 and BF16
+  // Whatever parses must survive an F32 round trip through the writer bit for bit (F16, BF16 and U8
   // widen to float exactly), so the writer is fuzzed too.
   const std::vector<uint8_t> bytes =
       slv::serialize_safetensors(file.tensors, file.metadata, slv::DType::F32);

@@ -144,6 +144,30 @@ TEST(Safetensors, WriterLayout) {
   EXPECT_EQ(first, 1.0f);
 }
 
+TEST(Safetensors, RoundTripU8) {
+  const std::map<std::string, Tensor> tensors{{"pixels", Tensor::of({2, 2}, {0, 1, 128, 255})}};
+  const Bytes bytes = serialize_safetensors(tensors, {}, DType::U8);
+  EXPECT_EQ(bytes.back(), 255);
+  expect_same(tensors, parse(bytes).tensors);
+}
+
+TEST(Safetensors, MixedTypesLaidOutByElementSizeThenName) {
+  const Tensor a = Tensor::of({2}, {1, 2}), b = Tensor::of({3}, {3, 4, 5}),
+               c = Tensor::of({1}, {6});
+  // One of each type, named against the size order, so the order shows which rule won.
+  const Bytes bytes = serialize_safetensors(
+      {{"a", {&a, DType::U8}}, {"b", {&b, DType::F16}}, {"c", {&c, DType::F32}}}, {});
+  uint64_t n = 0;
+  for (int i = 0; i < 8; ++i) n |= uint64_t(bytes[i]) << (8 * i);
+  const auto header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + long(n));
+  EXPECT_EQ(header["c"]["data_offsets"], nlohmann::json({0, 4}));
+  EXPECT_EQ(header["b"]["data_offsets"], nlohmann::json({4, 10}));
+  EXPECT_EQ(header["a"]["data_offsets"], nlohmann::json({10, 12}));
+  EXPECT_EQ(header["a"]["dtype"], "U8");
+  EXPECT_EQ(bytes.size(), 8 + n + 12);
+  expect_same({{"a", a}, {"b", b}, {"c", c}}, parse(bytes).tensors);
+}
+
 TEST(Safetensors, WriterRejectsBadInput) {
   const auto message = [](const std::map<std::string, Tensor>& t, DType dtype) -> std::string {
     try {
@@ -154,7 +178,12 @@ TEST(Safetensors, WriterRejectsBadInput) {
     return "(no error)";
   };
   const Tensor one = Tensor::of({1}, {1});
-  EXPECT_THAT(message({{"x", one}}, DType::BF16), HasSubstr("can only write F32 or F16"));
+  EXPECT_THAT(message({{"x", one}}, DType::BF16), HasSubstr("BF16 can be read but not written"));
+  for (float v : {-1.0f, 256.0f, 0.5f, std::nanf("")}) {
+    EXPECT_THAT(message({{"x", Tensor::of({1}, {v})}}, DType::U8),
+                HasSubstr("tensor 'x': U8 holds integers 0..255 only"))
+        << v;
+  }
   EXPECT_THAT(message({{"__metadata__", one}}, DType::F32), HasSubstr("reserved"));
   Tensor bad = one;
   bad.shape = {2};
