@@ -17,6 +17,7 @@ add_library(slv_model
   optim/radam.cpp
   io/safetensors.cpp
   io/sha256.cpp
+  io/files.cpp
   text/unicode.cpp
   text/pretokenize.cpp
   text/added_tokens.cpp
@@ -36,6 +37,7 @@ add_library(slv_model
   train/lm_trainer.cpp
   train/training_state.cpp
   train/dataset.cpp
+  train/demonstrations.cpp
   rwkv/sentences.cpp
 )
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

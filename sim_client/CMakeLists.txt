@@ -18,6 +18,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 
 add_library(slv_sim
+  collect.cpp
+  contact_sheet.cpp
   demonstrator.cpp
   episode_spec.cpp
   ik.cpp
@@ -30,11 +32,11 @@ add_library(slv_sim
 target_include_directories(slv_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${MUJOCO_INCLUDE_DIR}
                                           ${OpenCV_INCLUDE_DIR})
 target_link_libraries(slv_sim
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${MUJOCO_LIBRARY}
+  PUBLIC slv_model Eigen3::Eigen nlohmann_json::nlohmann_json ${MUJOCO_LIBRARY}
   PUBLIC ${OpenCV_LIBS}
   PRIVATE PkgConfig::EGL)
 target_compile_definitions(slv_sim PUBLIC SLV_SIM_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets")
 
 # The simulator's command line.
 add_executable(slv-sim tools/slv_sim.cpp)
-target_link_libraries(slv-sim PRIVATE slv_sim slv_model)
+target_link_libraries(slv-sim PRIVATE slv_sim)

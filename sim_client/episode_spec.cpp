@@ -83,7 +83,9 @@ Layout parse_layout(const json& v, const std::string& where) {
   return layout;
 }
 
-EpisodeSpec parse_episode(const json& v, const std::string& where, size_t index) {
+}  // namespace
+
+EpisodeSpec parse_episode_spec(const json& v, const std::string& where, size_t index) {
   if (!v.is_object()) fail(where, "must be an object");
   static const char* const kKeys[] = {"id",     "task",        "cube", "base",
                                       "layout", "instruction", "seed", "step_limit"};
@@ -131,8 +133,6 @@ EpisodeSpec parse_episode(const json& v, const std::string& where, size_t index)
   return s;
 }
 
-}  // namespace
-
 std::vector<EpisodeSpec> parse_episode_specs(const std::string& json_text) {
   json doc;
   try {
@@ -150,7 +150,7 @@ std::vector<EpisodeSpec> parse_episode_specs(const std::string& json_text) {
   if (episodes.empty()) throw SpecError("episodes: the list is empty");
   std::vector<EpisodeSpec> out;
   for (size_t i = 0; i < episodes.size(); ++i)
-    out.push_back(parse_episode(episodes[i], "episodes[" + std::to_string(i) + "]", i));
+    out.push_back(parse_episode_spec(episodes[i], "episodes[" + std::to_string(i) + "]", i));
   for (size_t i = 0; i < out.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (out[i].id == out[j].id)
@@ -171,24 +171,26 @@ std::vector<EpisodeSpec> load_episode_specs(const std::string& path) {
   }
 }
 
+json episode_spec_json(const EpisodeSpec& s) {
+  json layout;
+  for (CubeColour c : kAllColours) {
+    const CubePlacement& p = s.layout[static_cast<int>(c)];
+    layout[colour_name(c)] = {p.x, p.y, p.yaw};
+  }
+  json e = {{"id", s.id},
+            {"task", task_name(s.goal.task)},
+            {"cube", colour_name(s.goal.cube)},
+            {"layout", layout},
+            {"instruction", s.instruction},
+            {"seed", s.seed},
+            {"step_limit", s.step_limit}};
+  if (s.goal.task == Task::Stack) e["base"] = colour_name(s.goal.base);
+  return e;
+}
+
 std::string episode_specs_json(const std::vector<EpisodeSpec>& specs) {
   json episodes = json::array();
-  for (const EpisodeSpec& s : specs) {
-    json layout;
-    for (CubeColour c : kAllColours) {
-      const CubePlacement& p = s.layout[static_cast<int>(c)];
-      layout[colour_name(c)] = {p.x, p.y, p.yaw};
-    }
-    json e = {{"id", s.id},
-              {"task", task_name(s.goal.task)},
-              {"cube", colour_name(s.goal.cube)},
-              {"layout", layout},
-              {"instruction", s.instruction},
-              {"seed", s.seed},
-              {"step_limit", s.step_limit}};
-    if (s.goal.task == Task::Stack) e["base"] = colour_name(s.goal.base);
-    episodes.push_back(e);
-  }
+  for (const EpisodeSpec& s : specs) episodes.push_back(episode_spec_json(s));
   return json{{"episodes", episodes}}.dump(2);
 }
 

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -49,5 +50,12 @@ std::vector<EpisodeSpec> parse_episode_specs(const std::string& json_text);
 std::vector<EpisodeSpec> load_episode_specs(const std::string& path);
 
 std::string episode_specs_json(const std::vector<EpisodeSpec>& specs);
+
+// One episode, in the form of an entry of the list; results and dataset
+// manifests record the episode they came from in this form. `where` prefixes
+// the field names in errors; `index` makes the default id.
+nlohmann::json episode_spec_json(const EpisodeSpec& spec);
+EpisodeSpec parse_episode_spec(const nlohmann::json& entry, const std::string& where,
+                               size_t index = 0);
 
 }  // namespace slv::sim

@@ -31,6 +31,24 @@ std::vector<Arrangement> all_arrangements() {
   return out;
 }
 
+namespace {
+// Demonstrations take the arrangements whose index in all_arrangements() is a multiple of 3.
+std::vector<Arrangement> split_arrangements(bool demonstrations) {
+  const std::vector<Arrangement> all = all_arrangements();
+  std::vector<Arrangement> out;
+  for (size_t i = 0; i < all.size(); ++i)
+    if ((i % 3 == 0) == demonstrations) out.push_back(all[i]);
+  return out;
+}
+}  // namespace
+
+std::vector<Arrangement> demonstration_arrangements() {
+  return split_arrangements(true);
+}
+std::vector<Arrangement> held_out_arrangements() {
+  return split_arrangements(false);
+}
+
 Layout layout_at_slots(const Arrangement& slots) {
   Layout layout;
   for (int c = 0; c < kCubes; ++c) {

@@ -54,6 +54,11 @@ using Arrangement = std::array<int, kCubes>;
 
 // Every arrangement of three colours over the six slots (120), in a fixed order.
 std::vector<Arrangement> all_arrangements();
+// The split between the dataset and case 1 of the evaluation: demonstrations
+// use every third of all_arrangements() (40, each colour on every slot six or
+// seven times), case 1 draws from the other 80.
+std::vector<Arrangement> demonstration_arrangements();
+std::vector<Arrangement> held_out_arrangements();
 Layout layout_at_slots(const Arrangement& slots);
 
 // Positions drawn uniformly from the test range until the centres are far

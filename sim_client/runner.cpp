@@ -16,46 +16,44 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
 EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
                           const RunOptions& options) {
   EpisodeResult result;
-  result.id = spec.id;
-  result.goal = spec.goal;
-  result.instruction = spec.instruction;
+  result.spec = spec;
   scene.reset(spec.layout);
   const WorldState start = scene.world_state();
 
   double physics = 0, render = 0, act = 0;
+  const auto look = [&] {
+    const auto t0 = Clock::now();
+    Image image = options.render_images ? renderer.render(scene.data(), "front", options.image_size,
+                                                          options.image_size)
+                                        : Image{};
+    render += ms_between(t0, Clock::now());
+    return image;
+  };
+  const auto record = [&](const Image& image) {
+    result.joints.push_back(scene.joints());
+    if (options.keep_frames && options.render_images) result.frames.push_back(image);
+  };
   int held = 0;
   Verdict verdict{false, "the episode ran no step"};
   for (int step = 0; step <= spec.step_limit; ++step) {
-    auto t0 = Clock::now();
-    const Image image =
-        options.render_images
-            ? renderer.render(scene.data(), "front", options.image_size, options.image_size)
-            : Image{};
-    auto t1 = Clock::now();
-    render += ms_between(t0, t1);
-    const Observation now{step, scene.joints(), &image, &scene};
-    result.joints.push_back(now.joints);
-    if (options.keep_frames && options.render_images) result.frames.push_back(image);
+    const Image image = look();
+    record(image);
     if (step == spec.step_limit) break;  // the last frame is recorded, not acted on
+    const Observation now{step, scene.joints(), &image, &scene};
 
-    t0 = Clock::now();
+    const auto t0 = Clock::now();
     if (step == 0) policy.begin(spec, now);
     scene.set_targets(policy.act(now));
-    t1 = Clock::now();
+    const auto t1 = Clock::now();
     scene.step_control();
-    const auto t2 = Clock::now();
     act += ms_between(t0, t1);
-    physics += ms_between(t1, t2);
+    physics += ms_between(t1, Clock::now());
     result.steps = step + 1;
 
     verdict = judge(spec.goal, start, scene.world_state());
     held = verdict.success ? held + 1 : 0;
-    if (held >= options.success_hold_steps) {
-      // Record the frame the success was judged on, then stop.
-      result.joints.push_back(scene.joints());
-      if (options.keep_frames && options.render_images)
-        result.frames.push_back(
-            renderer.render(scene.data(), "front", options.image_size, options.image_size));
+    if (options.stop_at_success && held >= options.success_hold_steps) {
+      record(look());  // the frame the success was judged on
       break;
     }
   }
@@ -65,18 +63,14 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, cons
     result.reason = "step limit reached: " + verdict.reason;
   const double n = std::max(1, result.steps);
   result.physics_ms = physics / n;
-  result.render_ms = render / (n + 1);
+  result.render_ms = render / double(result.joints.size());
   result.policy_ms = act / n;
   result.policy_report = policy.report();
   return result;
 }
 
 nlohmann::json result_json(const EpisodeResult& r) {
-  nlohmann::json goal = {{"task", task_name(r.goal.task)}, {"cube", colour_name(r.goal.cube)}};
-  if (r.goal.task == Task::Stack) goal["base"] = colour_name(r.goal.base);
-  return {{"id", r.id},
-          {"goal", goal},
-          {"instruction", r.instruction},
+  return {{"episode", episode_spec_json(r.spec)},
           {"success", r.success},
           {"reason", r.reason},
           {"steps", r.steps},

@@ -24,12 +24,14 @@ struct RunOptions {
   // Render the front camera at all: a policy that reads only the scene (the
   // scripted expert) runs about 10x faster without it.
   bool render_images = true;
+  // End the episode once it has succeeded; false runs it to the step limit
+  // (recording demonstrations), and success then means the task's check held
+  // over the last success_hold_steps steps.
+  bool stop_at_success = true;
 };
 
 struct EpisodeResult {
-  std::string id;
-  TaskGoal goal;
-  std::string instruction;
+  EpisodeSpec spec;  // the episode that was run
   bool success = false;
   std::string reason;
   int steps = 0;
@@ -43,7 +45,8 @@ struct EpisodeResult {
 EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
                           const RunOptions& options = {});
 
-// The result file's JSON (no frames or joint trajectories).
+// The result file's JSON: the episode as in a spec file, the outcome and the
+// policy's report (no frames or joint trajectories).
 nlohmann::json result_json(const EpisodeResult& result);
 
 }  // namespace slv::sim

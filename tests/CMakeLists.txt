@@ -36,7 +36,7 @@ target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CUR
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
 slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)
-slv_add_test(test_dataset train/test_dataset.cpp)
+slv_add_test(test_dataset train/test_dataset.cpp train/test_demonstrations.cpp)
 slv_add_test(test_slv_train tools/test_slv_train.cpp)
 target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>")
 add_dependencies(test_slv_train slv-train)
@@ -50,15 +50,19 @@ slv_add_test(test_bundle bundle/test_bundle.cpp)
 
 # The simulator client: success checks, layouts and episode specs on fixed
 # states; the scene's physics and kinematics; headless rendering.
-slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp)
+slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp sim/test_contact_sheet.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
 slv_add_test(test_sim_scene sim/test_scene.cpp)
 target_link_libraries(test_sim_scene PRIVATE slv_sim)
 # Mesa's driver, which EGL loads and unloads again, leaves 112 bytes behind in
 # a module the leak checker can then no longer name, so no suppression can
-# match it: the renderer's tests run without leak detection (the sanitizer
-# pass still checks their memory accesses).
-add_executable(test_sim_renderer sim/test_renderer.cpp test_main.cpp)
-target_link_libraries(test_sim_renderer PRIVATE slv_sim slv_model GTest::gtest GTest::gmock)
-gtest_discover_tests(test_sim_renderer DISCOVERY_TIMEOUT 60
-                     PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+# match it: tests that render run without leak detection (the sanitizer pass
+# still checks their memory accesses).
+function(slv_add_render_test name)
+  add_executable(${name} ${ARGN} test_main.cpp)
+  target_link_libraries(${name} PRIVATE slv_sim GTest::gtest GTest::gmock)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+endfunction()
+slv_add_render_test(test_sim_renderer sim/test_renderer.cpp)
+slv_add_render_test(test_sim_collect sim/test_collect.cpp)

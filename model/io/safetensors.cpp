@@ -23,16 +23,14 @@ struct DTypeInfo {
   const char* name;
   uint64_t size;  // bytes per element
 };
-constexpr DTypeInfo kDTypes[] = {{DType::F32, "F32", 4},
-                                  {DType::F16, "F16", 2},
-                                  {DType::BF16, "BF16", 2},
-                                  {DType::U8, "U8", 1}};
+constexpr DTypeInfo kDTypes[] = {
+    {DType::F32, "F32", 4}, {DType::F16, "F16", 2}, {DType::BF16, "BF16", 2}, {DType::U8, "U8", 1}};
 
 // Valid in the format but not convertible here; told apart from typos in the error message.
 constexpr const char* kUnsupportedDTypes[] = {
     "BOOL",        "I8",  "F8_E5M2", "F8_E4M3", "F8_E8M0", "F8_E4M3FNUZ",
-    "F8_E5M2FNUZ", "I16", "U16", "I32",     "U32",     "C64",     "F64",
-    "I64",         "U64", "F4",  "F6_E2M3", "F6_E3M2"};
+    "F8_E5M2FNUZ", "I16", "U16",     "I32",     "U32",     "C64",
+    "F64",         "I64", "U64",     "F4",      "F6_E2M3", "F6_E3M2"};
 
 const DTypeInfo& info(DType dtype) {
   return *std::find_if(std::begin(kDTypes), std::end(kDTypes),
@@ -321,9 +319,9 @@ std::vector<uint8_t> serialize_safetensors(const std::map<std::string, StoredTen
       fail_tensor(name, "holds " + std::to_string(t.data.size()) +
                             " values, which does not fit shape " + to_string(t.shape));
     }
-    if (stored.dtype == DType::U8 &&
-        !std::all_of(t.data.begin(), t.data.end(),
-                     [](float v) { return v >= 0 && v <= 255 && v == std::floor(v); })) {
+    if (stored.dtype == DType::U8 && !std::all_of(t.data.begin(), t.data.end(), [](float v) {
+          return v >= 0 && v <= 255 && v == std::floor(v);
+        })) {
       fail_tensor(name, "U8 holds integers 0..255 only");
     }
     const uint64_t bytes = uint64_t(t.data.size()) * info(stored.dtype).size;
@@ -347,9 +345,15 @@ std::vector<uint8_t> serialize_safetensors(const std::map<std::string, StoredTen
   for (const auto& [name, stored] : order) {
     for (float v : stored.tensor->data) {
       switch (stored.dtype) {
-        case DType::F32: store_le(dst, bit_cast<uint32_t>(v)); break;
-        case DType::F16: store_le(dst, float_to_half(v)); break;
-        default: *dst = static_cast<uint8_t>(v); break;  // U8, checked above
+        case DType::F32:
+          store_le(dst, bit_cast<uint32_t>(v));
+          break;
+        case DType::F16:
+          store_le(dst, float_to_half(v));
+          break;
+        default:
+          *dst = static_cast<uint8_t>(v);
+          break;  // U8, checked above
       }
       dst += info(stored.dtype).size;
     }

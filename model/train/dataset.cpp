@@ -1,11 +1,10 @@
 #include "train/dataset.h"
 
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "io/files.h"
 #include "io/safetensors.h"
 #include "io/sha256.h"
 
@@ -21,19 +20,6 @@ constexpr int kVersion = 1;
 
 [[noreturn]] void fail(const fs::path& file, const std::string& problem) {
   throw std::runtime_error(file.string() + ": " + problem);
-}
-
-std::string read_bytes(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) fail(file, "missing or unreadable");
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_bytes(const fs::path& file, const void* data, size_t size) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-  out.close();
-  if (!out) fail(file, "cannot be written");
 }
 
 // The tensors of one sequence against the dataset's image_size and joints.
@@ -64,15 +50,9 @@ std::vector<uint8_t> serialize_sequence(const DatasetSequence& s) {
                                {});
 }
 
-std::string sequence_file_name(size_t i) {
-  std::string number = std::to_string(i);
-  number.insert(0, number.size() < 3 ? 3 - number.size() : 0, '0');
-  return "seq_" + number + ".safetensors";
-}
-
 // Reads one sequence's tensors; `entry` is its manifest entry, already checked.
 void read_tensors(const fs::path& file, const json& entry, DatasetSequence& s) {
-  const std::string bytes = read_bytes(file);
+  const std::string bytes = read_file_bytes(file);
   if (entry.contains("sha256")) {
     const std::string sha =
         sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
@@ -116,7 +96,7 @@ void write_dataset(const std::string& dir, const std::vector<DatasetSequence>& s
       if (text.empty()) fail(file, "has an empty instruction");
     }
     const std::vector<uint8_t> bytes = serialize_sequence(s);
-    write_bytes(file, bytes.data(), bytes.size());
+    write_file_bytes(file, bytes.data(), bytes.size());
     entries.push_back({{"file", file.filename().string()},
                        {"instructions", s.instructions},
                        {"task", s.task},
@@ -129,7 +109,7 @@ void write_dataset(const std::string& dir, const std::vector<DatasetSequence>& s
                          {"sequences", entries}};
   // Last, so that a write cut short leaves a folder that does not read rather than a partial one.
   const std::string text = manifest.dump(2) + "\n";
-  write_bytes(fs::path(dir) / kManifest, text.data(), text.size());
+  write_file_bytes(fs::path(dir) / kManifest, text.data(), text.size());
 }
 
 std::vector<DatasetSequence> read_dataset(const std::string& dir) {
@@ -139,7 +119,7 @@ std::vector<DatasetSequence> read_dataset(const std::string& dir) {
   };
   json m;
   try {
-    m = json::parse(read_bytes(path));
+    m = json::parse(read_file_bytes(path));
   } catch (const json::exception& e) {
     fail(path, std::string("is not valid JSON: ") + e.what());
   }

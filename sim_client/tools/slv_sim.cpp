@@ -3,6 +3,8 @@
 //   render  a PNG of a layout from the model's front camera or the video camera
 //   specs   write an episode spec file of random goals at training or test positions
 //   run     run the episodes of a spec file with a policy, one JSON result per episode
+//   collect record the demonstration dataset with the scripted expert
+//   show    write a contact sheet PNG of one recorded demonstration
 //
 // Every failure ends with a one-line message on stderr and exit code 1.
 #include <CLI/CLI.hpp>
@@ -12,11 +14,14 @@
 #include <random>
 
 #include "autodiff/tape.h"
+#include "collect.h"
+#include "contact_sheet.h"
 #include "episode_spec.h"
 #include "layout.h"
 #include "renderer.h"
 #include "runner.h"
 #include "scene.h"
+#include "train/demonstrations.h"
 
 namespace slv::sim {
 namespace {
@@ -48,12 +53,26 @@ struct RunArgs {
   std::string policy = "expert";
   std::string out = "results";
   bool no_images = false;
+  bool sheets = false;
 };
 
+struct ShowArgs {
+  std::string dataset = "data/demonstrations";
+  int sequence = 0;
+  SheetOptions sheet;
+  std::string out = "sheet.png";
+};
+
+std::string sheet_title(const EpisodeSpec& spec, int steps) {
+  return spec.id + ": \"" + spec.instruction + "\", " + std::to_string(steps) + " steps";
+}
+
+// "training": the training positions in an arrangement no demonstration uses
+// (evaluation case 1); "test": random positions in the test range (case 2).
 Layout random_layout(const std::string& positions, std::mt19937_64& rng) {
   if (positions == "test") return random_test_layout(rng);
-  const std::vector<Arrangement> all = all_arrangements();
-  return layout_at_slots(all[std::uniform_int_distribution<size_t>(0, all.size() - 1)(rng)]);
+  const std::vector<Arrangement> unseen = held_out_arrangements();
+  return layout_at_slots(unseen[std::uniform_int_distribution<size_t>(0, unseen.size() - 1)(rng)]);
 }
 
 void render(const RenderArgs& a) {
@@ -104,18 +123,62 @@ void run(const RunArgs& a) {
   for (size_t i = 0; i < episodes.size(); ++i) {
     RunOptions options;
     options.render_images = !a.no_images;
+    options.keep_frames = a.sheets;
     const EpisodeResult r = run_episode(scene, renderer, *policy, episodes[i], options);
+    if (a.sheets) {
+      SheetOptions sheet;
+      sheet.title = sheet_title(r.spec, r.steps) + (r.success ? ", success" : ", failure");
+      write_png(contact_sheet(r.frames, sheet), (fs::path(a.out) / (r.spec.id + ".png")).string());
+    }
     successes += r.success;
     physics += r.physics_ms;
     render += r.render_ms;
-    std::ofstream(fs::path(a.out) / (r.id + ".json")) << result_json(r).dump(2) << "\n";
-    std::cout << "[" << i + 1 << "/" << episodes.size() << "] " << r.id << ": "
+    std::ofstream(fs::path(a.out) / (r.spec.id + ".json")) << result_json(r).dump(2) << "\n";
+    std::cout << "[" << i + 1 << "/" << episodes.size() << "] " << r.spec.id << ": "
               << (r.success ? "success" : "failure") << " after " << r.steps << " steps, "
               << r.reason << "\n";
   }
   const double n = static_cast<double>(episodes.size());
   std::cout << successes << " of " << episodes.size() << " succeeded; per control step "
             << physics / n << " ms physics, " << render / n << " ms rendering\n";
+}
+
+void collect(const CollectOptions& o, const std::string& out) {
+  std::cout << "recording " << o.lift << " Lift, " << o.roll << " Roll and " << o.stack
+            << " Stack demonstrations into " << out << "\n";
+  const int total = o.lift + o.roll + o.stack;
+  int done = 0;
+  const CollectReport r = collect_demonstrations(scene_path, out, o, [&](const std::string& line) {
+    std::cout << "[" << ++done << "/" << total << "] " << line << std::endl;
+  });
+  std::printf("%-6s %9s %10s %9s %9s %8s\n", "task", "sequences", "mean steps", "min", "max",
+              "retries");
+  for (const TaskSummary& t : r.tasks)
+    std::printf("%-6s %9d %10.1f %9d %9d %8d\n", task_name(t.task), t.sequences, t.mean_steps,
+                t.min_steps, t.max_steps, t.retries);
+  std::printf("%d frames in %.0f s; content sha256 %s\n", r.frames, r.seconds,
+              r.content_sha256.c_str());
+}
+
+void show(const ShowArgs& a) {
+  const DemonstrationSet set = read_demonstrations(a.dataset);
+  if (a.sequence < 0 || a.sequence >= int(set.sequences.size()))
+    throw std::invalid_argument("--sequence must be 0.." +
+                                std::to_string(set.sequences.size() - 1));
+  const Demonstration& d = set.sequences[size_t(a.sequence)];
+  const EpisodeSpec spec = parse_episode_spec(d.episode, d.file + ": episode");
+  std::vector<Image> frames;
+  const Index frame_values = Index(set.image_size) * set.image_size * 3;
+  for (Index f = 0; f < d.images.shape[0]; ++f) {
+    Image image{set.image_size, set.image_size, std::vector<uint8_t>(size_t(frame_values))};
+    for (Index p = 0; p < frame_values; ++p)
+      image.rgb[size_t(p)] = uint8_t(d.images.data[f * frame_values + p]);
+    frames.push_back(std::move(image));
+  }
+  SheetOptions sheet = a.sheet;
+  if (sheet.title.empty()) sheet.title = sheet_title(spec, d.steps);
+  write_png(contact_sheet(frames, sheet), a.out);
+  std::cout << "wrote " << a.out << " (" << d.file << ", " << frames.size() << " frames)\n";
 }
 
 int run_cli(int argc, char** argv) {
@@ -125,7 +188,8 @@ int run_cli(int argc, char** argv) {
 
   RenderArgs render_args;
   CLI::App* r = app.add_subcommand("render", "write a PNG of a cube layout");
-  r->add_option("--positions", render_args.positions, "training or test")
+  r->add_option("--positions", render_args.positions,
+                "training (held-out arrangements, case 1) or test (case 2)")
       ->check(CLI::IsMember({"training", "test"}));
   r->add_option("--seed", render_args.seed, "draws the layout");
   r->add_option("--camera", render_args.camera, "front (the model's) or video");
@@ -136,7 +200,8 @@ int run_cli(int argc, char** argv) {
   SpecArgs spec_args;
   CLI::App* s = app.add_subcommand("specs", "write random episodes of one task to a spec file");
   s->add_option("--task", spec_args.task)->check(CLI::IsMember({"lift", "roll", "stack"}));
-  s->add_option("--positions", spec_args.positions, "training or test")
+  s->add_option("--positions", spec_args.positions,
+                "training (held-out arrangements, case 1) or test (case 2)")
       ->check(CLI::IsMember({"training", "test"}));
   s->add_option("--count", spec_args.count)->check(CLI::Range(1, 10000));
   s->add_option("--seed", spec_args.seed);
@@ -150,11 +215,34 @@ int run_cli(int argc, char** argv) {
   u->add_option("--out", run_args.out, "folder for one JSON result per episode");
   u->add_flag("--no-images", run_args.no_images,
               "do not render the camera (for the expert, which does not look)");
+  u->add_flag("--sheets", run_args.sheets, "also write a contact sheet PNG per episode")
+      ->excludes("--no-images");
+
+  CollectOptions collect_options;
+  std::string collect_out = "data/demonstrations";
+  CLI::App* c = app.add_subcommand("collect", "record the demonstration dataset with the expert");
+  c->add_option("--out", collect_out, "dataset folder (manifest.json and one file per sequence)");
+  c->add_option("--lift", collect_options.lift, "Lift demonstrations")->check(CLI::Range(0, 1000));
+  c->add_option("--roll", collect_options.roll, "Roll demonstrations")->check(CLI::Range(0, 1000));
+  c->add_option("--stack", collect_options.stack, "Stack demonstrations")
+      ->check(CLI::Range(0, 1000));
+  c->add_option("--seed", collect_options.seed, "draws each demonstration's variation");
+
+  ShowArgs show_args;
+  CLI::App* w = app.add_subcommand("show", "write a contact sheet of a recorded demonstration");
+  w->add_option("--dataset", show_args.dataset, "dataset folder written by collect");
+  w->add_option("--sequence", show_args.sequence, "index in the manifest (0 = the first Lift)");
+  w->add_option("--every", show_args.sheet.every, "every n-th frame")->check(CLI::Range(1, 1000));
+  w->add_option("--columns", show_args.sheet.columns)->check(CLI::Range(1, 1000));
+  w->add_option("--scale", show_args.sheet.scale, "pixel size")->check(CLI::Range(1, 16));
+  w->add_option("--out", show_args.out, "PNG file");
 
   CLI11_PARSE(app, argc, argv);
   if (*r) render(render_args);
   if (*s) specs(spec_args);
   if (*u) run(run_args);
+  if (*c) collect(collect_options, collect_out);
+  if (*w) show(show_args);
   return 0;
 }
 

@@ -1,0 +1,121 @@
+// Recording demonstrations: which episodes the dataset holds (the split of
+// arrangements between the dataset and case 1 of the evaluation, colours and
+// slots covered), and a small recording read back and recorded again.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+#include "collect.h"
+#include "scene.h"
+#include "train/demonstrations.h"
+
+namespace slv::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+int slot_of(const CubePlacement& p) {
+  for (size_t s = 0; s < kTrainingSlots.size(); ++s)
+    if (p.x == kTrainingSlots[s].x && p.y == kTrainingSlots[s].y) return int(s);
+  return -1;
+}
+
+TEST(Arrangements, DemonstrationsAndCaseOneSplitAllOfThem) {
+  const std::vector<Arrangement> shown = demonstration_arrangements(),
+                                 held_out = held_out_arrangements();
+  EXPECT_EQ(shown.size(), 40u);
+  EXPECT_EQ(held_out.size(), 80u);
+  std::set<Arrangement> all(shown.begin(), shown.end());
+  for (const Arrangement& a : held_out) EXPECT_TRUE(all.insert(a).second) << "in both";
+  EXPECT_EQ(all.size(), all_arrangements().size());
+}
+
+TEST(DemonstrationSpecs, FollowThePapersCountsAndCoverEverySlot) {
+  const std::vector<EpisodeSpec> specs = demonstration_specs(CollectOptions{});
+  ASSERT_EQ(specs.size(), 40u);
+  const std::vector<Arrangement> shown = demonstration_arrangements();
+  std::set<Arrangement> used;
+  std::map<Task, std::set<int>> named_slots;
+  std::set<std::pair<CubeColour, CubeColour>> stack_pairs;
+  std::map<Task, int> count;
+  std::set<uint64_t> seeds;
+  for (const EpisodeSpec& s : specs) {
+    Arrangement a;
+    for (int c = 0; c < kCubes; ++c) a[c] = slot_of(s.layout[c]);
+    EXPECT_NE(std::find(shown.begin(), shown.end(), a), shown.end()) << s.id;
+    used.insert(a);
+    named_slots[s.goal.task].insert(a[int(s.goal.cube)]);
+    if (s.goal.task == Task::Stack) stack_pairs.insert({s.goal.cube, s.goal.base});
+    EXPECT_EQ(s.instruction, canonical_instruction(s.goal));
+    count[s.goal.task] += 1;
+    seeds.insert(s.seed);
+  }
+  EXPECT_EQ(count[Task::Lift], 10);
+  EXPECT_EQ(count[Task::Roll], 10);
+  EXPECT_EQ(count[Task::Stack], 20);
+  EXPECT_EQ(specs.front().goal.task, Task::Lift);
+  EXPECT_EQ(specs.back().goal.task, Task::Stack);
+  EXPECT_EQ(used.size(), 40u) << "each demonstration in its own arrangement";
+  for (Task t : {Task::Lift, Task::Roll, Task::Stack})
+    EXPECT_EQ(named_slots[t].size(), kTrainingSlots.size()) << task_name(t);
+  EXPECT_EQ(stack_pairs.size(), 6u);
+  EXPECT_EQ(seeds.size(), 40u);
+}
+
+class Collect : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    options_.lift = options_.roll = options_.stack = 1;
+    options_.seed = 3;
+    dir_ = testing::TempDir() + "/slv_collect_test";
+    fs::remove_all(dir_);
+    report_ = collect_demonstrations(default_scene_path(), dir_, options_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static inline CollectOptions options_;
+  static inline std::string dir_;
+  static inline CollectReport report_;
+};
+
+TEST_F(Collect, RecordsEveryStepOfEachDemonstration) {
+  const DemonstrationSet set = read_demonstrations(dir_);
+  EXPECT_EQ(set.content_sha256, report_.content_sha256);
+  EXPECT_EQ(set.image_size, 64);
+  EXPECT_EQ(set.joint_names.size(), size_t(kJoints));
+  EXPECT_EQ(set.joint_upper.back(), kGripperOpen);
+  ASSERT_EQ(set.sequences.size(), 3u);
+  ASSERT_EQ(report_.tasks.size(), 3u);
+  int frames = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    const Demonstration& d = set.sequences[i];
+    const EpisodeSpec spec = parse_episode_spec(d.episode, d.file);
+    EXPECT_EQ(spec.goal.task, report_.tasks[i].task);
+    EXPECT_EQ(spec.instruction, d.instruction);
+    EXPECT_EQ(spec.step_limit, d.steps) << "the whole plan and the rest, no early stop";
+    EXPECT_GE(d.steps, 40) << d.file;
+    EXPECT_EQ(d.images.shape[0], d.steps + 1);
+    frames += int(d.images.shape[0]);
+    // The arm starts at home and moves; the gripper closes on the cube at some point.
+    for (int j = 0; j < kArmJoints; ++j) EXPECT_NEAR(d.joints.data[j], kHomeArm[j], 0.02);
+    float min_gripper = float(kGripperOpen);
+    for (Index t = 0; t <= d.steps; ++t)
+      min_gripper = std::min(min_gripper, d.joints.data[t * kJoints + kArmJoints]);
+    if (spec.goal.task != Task::Roll) EXPECT_LT(min_gripper, 0.025f) << d.file;
+    const Index frame = 64 * 64 * 3;
+    const auto first = d.images.data.head(frame), last = d.images.data.tail(frame);
+    EXPECT_GT((first - last).abs().mean(), 1.0f) << "the scene changed";
+  }
+  EXPECT_EQ(frames, report_.frames);
+}
+
+TEST_F(Collect, TheSameSeedRecordsTheSameDataset) {
+  const std::string again = dir_ + "_again";
+  const CollectReport r = collect_demonstrations(default_scene_path(), again, options_);
+  fs::remove_all(again);
+  EXPECT_EQ(r.content_sha256, report_.content_sha256);
+}
+
+}  // namespace
+}  // namespace slv::sim
