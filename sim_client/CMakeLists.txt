@@ -6,14 +6,6 @@
 # package installs, and CMake refuses the target: take header and library.
 find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
 find_library(MUJOCO_LIBRARY mujoco REQUIRED)
-# Debian's split OpenCV packages (core, imgproc, imgcodecs) ship neither a CMake
-# package nor a pkg-config file: find the headers and libraries directly.
-find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-set(OpenCV_LIBS)
-foreach(part core imgproc imgcodecs)
-  find_library(OpenCV_${part}_LIBRARY opencv_${part} REQUIRED)
-  list(APPEND OpenCV_LIBS ${OpenCV_${part}_LIBRARY})
-endforeach()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 
@@ -29,11 +21,10 @@ add_library(slv_sim
   scene.cpp
   tasks.cpp
 )
-target_include_directories(slv_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${MUJOCO_INCLUDE_DIR}
-                                          ${OpenCV_INCLUDE_DIR})
+target_include_directories(slv_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${MUJOCO_INCLUDE_DIR})
+# OpenCV (contact sheets) comes with slv_perception.
 target_link_libraries(slv_sim
-  PUBLIC slv_model Eigen3::Eigen nlohmann_json::nlohmann_json ${MUJOCO_LIBRARY}
-  PUBLIC ${OpenCV_LIBS}
+  PUBLIC slv_model slv_perception Eigen3::Eigen nlohmann_json::nlohmann_json ${MUJOCO_LIBRARY}
   PRIVATE PkgConfig::EGL)
 target_compile_definitions(slv_sim PUBLIC SLV_SIM_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets")
 

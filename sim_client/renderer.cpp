@@ -10,9 +10,6 @@
 #include <cstring>
 #include <map>
 #include <mutex>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 namespace slv::sim {
@@ -272,9 +269,10 @@ void Renderer::make_current() {
   }
 }
 
-Image Renderer::render(const mjData* data, const std::string& camera_name, int width, int height) {
-  check_thread("render");
-  if (data == nullptr) throw std::invalid_argument("Renderer::render: data is null");
+std::vector<uint8_t> Renderer::render_rows(const mjData* data, const std::string& camera_name,
+                                           int width, int height, bool segment, const char* who) {
+  check_thread(who);
+  if (data == nullptr) throw std::invalid_argument(std::string(who) + ": data is null");
   const int camera = mj_name2id(model_, mjOBJ_CAMERA, camera_name.c_str());
   if (camera < 0) {
     std::string known;
@@ -282,13 +280,13 @@ Image Renderer::render(const mjData* data, const std::string& camera_name, int w
       const char* name = mj_id2name(model_, mjOBJ_CAMERA, i);
       known += std::string(i > 0 ? ", " : "") + "\"" + (name != nullptr ? name : "") + "\"";
     }
-    throw std::invalid_argument("Renderer::render: no camera named \"" + camera_name +
+    throw std::invalid_argument(std::string(who) + ": no camera named \"" + camera_name +
                                 "\" in the model (cameras: " + (known.empty() ? "none" : known) +
                                 ")");
   }
   if (width < 1 || height < 1 || width > max_width() || height > max_height()) {
     throw std::invalid_argument(
-        "Renderer::render: size " + std::to_string(width) + "x" + std::to_string(height) +
+        std::string(who) + ": size " + std::to_string(width) + "x" + std::to_string(height) +
         " is outside the model's offscreen buffer 1x1.." + std::to_string(max_width()) + "x" +
         std::to_string(max_height()) + " (raise <visual><global offwidth offheight/>)");
   }
@@ -300,20 +298,27 @@ Image Renderer::render(const mjData* data, const std::string& camera_name, int w
   view.fixedcamid = camera;
   const mjrRect viewport = {0, 0, width, height};
   std::vector<uint8_t> bottom_first(3 * static_cast<size_t>(width) * height);
-  mujoco_step("Renderer::render", [&] {
+  mujoco_step(who, [&] {
     // mjv_updateScene takes mjData* for historical reasons; it leaves the state as it was.
     mjv_updateScene(model_, const_cast<mjData*>(data), &option_, nullptr, &view, mjCAT_ALL,
                     &scene_);
+    scene_.flags[mjRND_SEGMENT] = scene_.flags[mjRND_IDCOLOR] = segment;
     mjr_setBuffer(mjFB_OFFSCREEN, &context_);
     mjr_render(viewport, &scene_, &context_);
+    scene_.flags[mjRND_SEGMENT] = scene_.flags[mjRND_IDCOLOR] = 0;
     mjr_readPixels(bottom_first.data(), nullptr, viewport, &context_);
   });
   if (const int gl_error = mjr_getError(); gl_error != 0) {
     char hex[16];
     std::snprintf(hex, sizeof hex, "0x%04x", static_cast<unsigned>(gl_error));
-    throw RenderError(std::string("Renderer::render: OpenGL error ") + hex);
+    throw RenderError(std::string(who) + ": OpenGL error " + hex);
   }
+  return bottom_first;
+}
 
+Image Renderer::render(const mjData* data, const std::string& camera_name, int width, int height) {
+  const std::vector<uint8_t> bottom_first =
+      render_rows(data, camera_name, width, height, false, "Renderer::render");
   // OpenGL's rows start at the bottom; images start at the top.
   Image image{width, height, std::vector<uint8_t>(bottom_first.size())};
   const size_t row_bytes = 3 * static_cast<size_t>(width);
@@ -324,27 +329,22 @@ Image Renderer::render(const mjData* data, const std::string& camera_name, int w
   return image;
 }
 
-void write_png(const Image& image, const std::string& path) {
-  if (image.width < 1 || image.height < 1 ||
-      image.rgb.size() != 3 * static_cast<size_t>(image.width) * image.height) {
-    throw std::invalid_argument("write_png: pixel buffer does not match " +
-                                std::to_string(image.width) + "x" + std::to_string(image.height));
+std::vector<int> Renderer::render_geom_ids(const mjData* data, const std::string& camera_name,
+                                           int width, int height) {
+  const std::vector<uint8_t> bottom_first =
+      render_rows(data, camera_name, width, height, true, "Renderer::render_geom_ids");
+  std::vector<int> ids(static_cast<size_t>(width) * height, -1);
+  for (int row = 0; row < height; ++row) {
+    for (int x = 0; x < width; ++x) {
+      const uint8_t* p = bottom_first.data() + 3 * (static_cast<size_t>(row) * width + x);
+      // MuJoCo's ID colour: scene geom index + 1 in the 24 bits of R, G, B (0 is no geom).
+      const int segid = (p[0] | p[1] << 8 | p[2] << 16) - 1;
+      if (segid < 0 || segid >= scene_.ngeom) continue;
+      const mjvGeom& g = scene_.geoms[segid];
+      if (g.objtype == mjOBJ_GEOM) ids[static_cast<size_t>(height - 1 - row) * width + x] = g.objid;
+    }
   }
-  std::string extension = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  // imwrite picks the format from the extension; anything else would not be a PNG.
-  if (extension != ".png") throw std::invalid_argument("write_png: path must end in .png: " + path);
-  const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);  // OpenCV stores colour pixels as B, G, R
-  bool written = false;
-  try {
-    written = cv::imwrite(path, bgr);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("write_png: " + path + ": " + e.what());
-  }
-  if (!written) throw std::runtime_error("write_png: could not write " + path);
+  return ids;
 }
 
 }  // namespace slv::sim

@@ -14,14 +14,9 @@
 #include <thread>
 #include <vector>
 
-namespace slv::sim {
+#include "perception/image.h"
 
-// An 8-bit RGB image, rows top first, pixels interleaved R, G, B (3 * width * height bytes).
-struct Image {
-  int width = 0;
-  int height = 0;
-  std::vector<uint8_t> rgb;
-};
+namespace slv::sim {
 
 // A failed EGL or MuJoCo step; the message names the step and, for EGL, the error code.
 class RenderError : public std::runtime_error {
@@ -48,6 +43,11 @@ class Renderer {
   // other than the owner, RenderError when OpenGL fails. `data` is only read.
   Image render(const mjData* data, const std::string& camera_name, int width, int height);
 
+  // The same view as a label image: for each pixel (rows top first) the id of the model geom seen
+  // there, or -1 for none (the sky). Ground truth for tests of perception; same errors as render().
+  std::vector<int> render_geom_ids(const mjData* data, const std::string& camera_name, int width,
+                                   int height);
+
   // The model's offscreen buffer size: the largest image render() can produce.
   int max_width() const { return context_.offWidth; }
   int max_height() const { return context_.offHeight; }
@@ -58,6 +58,9 @@ class Renderer {
 
  private:
   void check_thread(const char* what) const;
+  // Renders into bottom-first RGB rows; `segment` colours each geom by its scene index + 1.
+  std::vector<uint8_t> render_rows(const mjData* data, const std::string& camera_name, int width,
+                                   int height, bool segment, const char* who);
   void make_current();
   void release();
 
@@ -74,9 +77,5 @@ class Renderer {
   bool scene_made_ = false;
   bool context_made_ = false;
 };
-
-// Writes `image` as a PNG file. Throws std::invalid_argument if the pixel buffer does not match
-// the size or `path` does not end in ".png", std::runtime_error if the file cannot be written.
-void write_png(const Image& image, const std::string& path);
 
 }  // namespace slv::sim

@@ -47,6 +47,8 @@ add_executable(test_learning slv/test_learning.cpp test_main.cpp)
 target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
+slv_add_test(test_perception perception/test_image.cpp)
+target_link_libraries(test_perception PRIVATE slv_perception)
 
 # The simulator client: success checks, layouts and episode specs on fixed
 # states; the scene's physics and kinematics; headless rendering.

@@ -271,13 +271,5 @@ TEST(RendererSetUp, MujocoFailureIsAnException) {
   mj_deleteModel(model);
 }
 
-TEST(WritePng, RefusesBadInput) {
-  const Image image{2, 2, std::vector<uint8_t>(12, 128)};
-  EXPECT_THROW(write_png(image, testing::TempDir() + "image.jpg"), std::invalid_argument);
-  EXPECT_THROW(write_png(Image{2, 2, std::vector<uint8_t>(11)}, testing::TempDir() + "x.png"),
-               std::invalid_argument);
-  EXPECT_THROW(write_png(image, "/nonexistent_directory/image.png"), std::runtime_error);
-}
-
 }  // namespace
 }  // namespace slv::sim
