@@ -23,6 +23,7 @@ add_library(slv_model
   text/added_tokens.cpp
   text/tokenizer.cpp
   text/bpe_train.cpp
+  text/paraphrase.cpp
   nn/parameters.cpp
   rwkv/rwkv.cpp
   rwkv/checkpoint.cpp
@@ -46,7 +47,9 @@ target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
 # slv_perception: images and the mask predictor (OpenCV), apart from slv_model
 # so that the model itself needs no image library.
 add_library(slv_perception
+  perception/colour_names.cpp
   perception/image.cpp
+  perception/mask_predictor.cpp
   perception/regions.cpp
 )
 target_include_directories(slv_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${OpenCV_INCLUDE_DIR})

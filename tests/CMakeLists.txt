@@ -32,6 +32,7 @@ slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_sha256 io/test_sha256.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 slv_add_test(test_tokenizer text/test_tokenizer.cpp)
+slv_add_test(test_paraphrase text/test_paraphrase.cpp)
 target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/text/fixtures")
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
@@ -47,7 +48,8 @@ add_executable(test_learning slv/test_learning.cpp test_main.cpp)
 target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
-slv_add_test(test_perception perception/test_image.cpp)
+slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
+             perception/test_mask_predictor.cpp)
 target_link_libraries(test_perception PRIVATE slv_perception)
 
 # The simulator client: success checks, layouts and episode specs on fixed

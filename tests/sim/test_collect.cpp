@@ -102,7 +102,9 @@ TEST_F(Collect, RecordsEveryStepOfEachDemonstration) {
     float min_gripper = float(kGripperOpen);
     for (Index t = 0; t <= d.steps; ++t)
       min_gripper = std::min(min_gripper, d.joints.data[t * kJoints + kArmJoints]);
-    if (spec.goal.task != Task::Roll) EXPECT_LT(min_gripper, 0.025f) << d.file;
+    if (spec.goal.task != Task::Roll) {
+      EXPECT_LT(min_gripper, 0.025f) << d.file;
+    }
     const Index frame = 64 * 64 * 3;
     const auto first = d.images.data.head(frame), last = d.images.data.tail(frame);
     EXPECT_GT((first - last).abs().mean(), 1.0f) << "the scene changed";

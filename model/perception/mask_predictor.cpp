@@ -1,0 +1,126 @@
+#include "perception/mask_predictor.h"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+namespace slv {
+namespace {
+
+// The mask of a region grown by `grow` pixels in every direction (a square structuring element).
+std::vector<uint8_t> grown(const std::vector<uint8_t>& mask, int size, int grow) {
+  if (grow <= 0) return mask;
+  std::vector<uint8_t> out(mask.size(), 0);
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      if (!mask[size_t(y * size + x)]) continue;
+      for (int yy = std::max(0, y - grow); yy <= std::min(size - 1, y + grow); ++yy)
+        for (int xx = std::max(0, x - grow); xx <= std::min(size - 1, x + grow); ++xx)
+          out[size_t(yy * size + xx)] = 1;
+    }
+  }
+  return out;
+}
+
+Lab region_lab(const Region& r) {
+  return srgb_to_lab(r.mean_rgb[0] / 255, r.mean_rgb[1] / 255, r.mean_rgb[2] / 255);
+}
+
+}  // namespace
+
+const char* mask_rule_name(MaskRule rule) {
+  switch (rule) {
+    case MaskRule::NamedColours: return "named colours";
+    case MaskRule::SingleRegion: return "single region";
+    case MaskRule::LargestRegions: return "largest regions";
+    case MaskRule::NoRegion: return "no region";
+  }
+  return "unknown";
+}
+
+Image apply_mask(const Image& image, const std::vector<uint8_t>& mask) {
+  if (mask.size() != size_t(image.width) * image.height ||
+      image.rgb.size() != 3 * mask.size())
+    throw std::invalid_argument("apply_mask: the mask and the image differ in size");
+  Image out{image.width, image.height, std::vector<uint8_t>(image.rgb.size(), 0)};
+  for (size_t i = 0; i < mask.size(); ++i) {
+    if (!mask[i]) continue;
+    for (size_t c = 0; c < 3; ++c) out.rgb[3 * i + c] = image.rgb[3 * i + c];
+  }
+  return out;
+}
+
+MaskPrediction predict_masks(const Image& input, const std::string& instruction,
+                             const MaskOptions& o) {
+  MaskPrediction p;
+  p.image = resize_image(input, o.image_size, o.image_size);
+  p.mentions = find_colour_words(instruction);
+  std::vector<Region> regions = propose_regions(p.image, o.regions);
+
+  // Each region's nearest colour word; then, word by word in mentioned order, the nearest region
+  // not yet taken.
+  std::vector<RankedRegion> ranked;
+  for (Region& r : regions) {
+    RankedRegion rr{std::move(r), -1, std::numeric_limits<double>::infinity(), 0};
+    const Lab lab = region_lab(rr.region);
+    for (size_t m = 0; m < p.mentions.size(); ++m) {
+      const double d = delta_e2000(lab, srgb_to_lab(p.mentions[m].srgb));
+      if (d < rr.colour_distance) rr.colour_distance = d, rr.mention = int(m);
+    }
+    if (rr.mention >= 0) {
+      rr.score = std::clamp(1 - rr.colour_distance / 100, 0.0, 1.0);
+      if (rr.colour_distance > o.max_colour_distance) rr.mention = -1;
+    } else {
+      rr.colour_distance = 0;
+    }
+    ranked.push_back(std::move(rr));
+  }
+  std::vector<int> chosen;
+  for (size_t m = 0; m < p.mentions.size() && chosen.size() < 2; ++m) {
+    const Lab word = srgb_to_lab(p.mentions[m].srgb);
+    int best = -1;
+    double best_distance = o.max_colour_distance;
+    for (size_t i = 0; i < ranked.size(); ++i) {
+      if (std::find(chosen.begin(), chosen.end(), int(i)) != chosen.end()) continue;
+      const double d = delta_e2000(region_lab(ranked[i].region), word);
+      if (d <= best_distance) best = int(i), best_distance = d;
+    }
+    if (best >= 0) chosen.push_back(best);
+  }
+  if (p.mentions.empty()) {
+    // Regions come largest first.
+    for (int i = 0; i < int(std::min<size_t>(2, ranked.size())); ++i) chosen.push_back(i);
+  }
+
+  // Best grounded first: the chosen ones in encoder order, then by score, then by size.
+  std::vector<size_t> order(ranked.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const auto rank_of = [&](size_t i) {
+    const auto at = std::find(chosen.begin(), chosen.end(), int(i));
+    return at == chosen.end() ? chosen.size() : size_t(at - chosen.begin());
+  };
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (rank_of(a) != rank_of(b)) return rank_of(a) < rank_of(b);
+    return ranked[a].score > ranked[b].score;
+  });
+  for (size_t i : order) p.regions.push_back(std::move(ranked[i]));
+
+  const size_t pixels = size_t(o.image_size) * o.image_size;
+  p.mask_b.assign(pixels, 0);
+  p.mask_c.assign(pixels, 0);
+  if (!chosen.empty()) {
+    p.region_b = 0;
+    p.region_c = chosen.size() > 1 ? 1 : 0;
+    p.mask_b = grown(p.regions[size_t(p.region_b)].region.mask, o.image_size, o.grow);
+    p.mask_c = grown(p.regions[size_t(p.region_c)].region.mask, o.image_size, o.grow);
+  }
+  p.rule = chosen.empty()          ? MaskRule::NoRegion
+           : p.mentions.empty()    ? MaskRule::LargestRegions
+           : chosen.size() == 1    ? MaskRule::SingleRegion
+                                   : MaskRule::NamedColours;
+  p.masked_b = apply_mask(p.image, p.mask_b);
+  p.masked_c = apply_mask(p.image, p.mask_c);
+  return p;
+}
+
+}  // namespace slv
