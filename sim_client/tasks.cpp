@@ -120,17 +120,15 @@ Verdict judge(const TaskGoal& goal, const WorldState& start, const WorldState& n
   throw std::invalid_argument("unknown task");
 }
 
+InstructionMeaning instruction_meaning(const TaskGoal& goal) {
+  const InstructionTask task = goal.task == Task::Lift   ? InstructionTask::Lift
+                               : goal.task == Task::Roll ? InstructionTask::Roll
+                                                         : InstructionTask::Stack;
+  return {task, colour_name(goal.cube), goal.task == Task::Stack ? colour_name(goal.base) : ""};
+}
+
 std::string canonical_instruction(const TaskGoal& goal) {
-  const std::string cube = colour_name(goal.cube);
-  switch (goal.task) {
-    case Task::Lift:
-      return "Lift the " + cube + " cube";
-    case Task::Roll:
-      return "Roll the " + cube + " cube";
-    case Task::Stack:
-      return "Stack the " + cube + " cube to the " + colour_name(goal.base);
-  }
-  throw std::invalid_argument("unknown task");
+  return slv::canonical_instruction(instruction_meaning(goal));
 }
 
 }  // namespace slv::sim

@@ -23,6 +23,7 @@
 #include <string>
 
 #include "layout.h"
+#include "text/paraphrase.h"
 
 namespace slv::sim {
 
@@ -69,8 +70,9 @@ struct Verdict {
 Verdict judge(const TaskGoal& goal, const WorldState& start, const WorldState& now,
               const Thresholds& limits = Thresholds{});
 
-// The paper's instruction for a goal: "Lift the red cube", "Roll the blue cube",
-// "Stack the red cube to the green".
+// The goal as the language side knows it (text/paraphrase.h), and the paper's instruction for it:
+// "Lift the red cube", "Roll the blue cube", "Stack the red cube to the green".
+InstructionMeaning instruction_meaning(const TaskGoal& goal);
 std::string canonical_instruction(const TaskGoal& goal);
 
 }  // namespace slv::sim

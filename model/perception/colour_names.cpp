@@ -427,7 +427,7 @@ double delta_e76(const Lab& x, const Lab& y) {
 }
 
 // Sharma, Wu & Dalal 2005, equations (1)-(22); angles in degrees as in the paper.
-double delta_e2000(const Lab& x, const Lab& y) {
+double delta_e2000(const Lab& x, const Lab& y, double lightness_weight) {
   constexpr double k25pow7 = 6103515625.0;  // 25^7
   // (2)-(7): a' with the G correction, C' and h'.
   const double c1 = std::hypot(x.a, x.b), c2 = std::hypot(y.a, y.b);
@@ -481,7 +481,7 @@ double delta_e2000(const Lab& x, const Lab& y) {
   const double s_h = 1.0 + 0.015 * Cp_mean * t;
   const double r_t = -std::sin(radians(2.0 * d_theta)) * r_c;
 
-  const double l_term = dLp / s_l, c_term = dCp / s_c, h_term = dHp / s_h;
+  const double l_term = dLp / (lightness_weight * s_l), c_term = dCp / s_c, h_term = dHp / s_h;
   return std::sqrt(l_term * l_term + c_term * c_term + h_term * h_term + r_t * c_term * h_term);
 }
 

@@ -72,9 +72,10 @@ Lab srgb_to_lab(double r, double g, double b);
 
 // CIE76: the Euclidean distance in L*a*b*.
 double delta_e76(const Lab& x, const Lab& y);
-// CIEDE2000 with kL = kC = kH = 1, as in Sharma, Wu & Dalal, "The CIEDE2000 Color-Difference
-// Formula: Implementation Notes, Supplementary Test Data, and Mathematical Observations",
-// Color Research and Application 30(1), 2005. Symmetric in its arguments.
-double delta_e2000(const Lab& x, const Lab& y);
+// CIEDE2000 as in Sharma, Wu & Dalal, "The CIEDE2000 Color-Difference Formula: Implementation
+// Notes, Supplementary Test Data, and Mathematical Observations", Color Research and Application
+// 30(1), 2005, with kC = kH = 1 and kL = lightness_weight (1 is the reference condition; 2, as in
+// textile matching, counts lightness half). Symmetric in its arguments.
+double delta_e2000(const Lab& x, const Lab& y, double lightness_weight = 1);
 
 }  // namespace slv

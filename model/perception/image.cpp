@@ -43,8 +43,8 @@ bool jpeg_size(const uint8_t* d, size_t n, Size& out) {
       continue;
     }
     const size_t length = big_endian(d + i + 2, 2);
-    const bool frame = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 &&
-                       marker != 0xcc;
+    const bool frame =
+        marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
     if (frame) {
       if (i + 9 > n || length < 7) break;
       out = {big_endian(d + i + 7, 2), big_endian(d + i + 5, 2)};

@@ -22,25 +22,34 @@ std::vector<uint8_t> grown(const std::vector<uint8_t>& mask, int size, int grow)
   return out;
 }
 
-Lab region_lab(const Region& r) {
-  return srgb_to_lab(r.mean_rgb[0] / 255, r.mean_rgb[1] / 255, r.mean_rgb[2] / 255);
+// The shaded sides of a cube differ from its name mostly in lightness, so lightness counts half
+// (CIEDE2000's kL = 2, as in textile matching): rendered cubes then lie within 21 of their
+// colour's name and at least 33 from the other cubes' names.
+constexpr double kLightnessWeight = 2;
+
+double colour_distance(const Region& r, const Srgb8& word) {
+  return delta_e2000(srgb_to_lab(r.mean_rgb[0] / 255, r.mean_rgb[1] / 255, r.mean_rgb[2] / 255),
+                     srgb_to_lab(word), kLightnessWeight);
 }
 
 }  // namespace
 
 const char* mask_rule_name(MaskRule rule) {
   switch (rule) {
-    case MaskRule::NamedColours: return "named colours";
-    case MaskRule::SingleRegion: return "single region";
-    case MaskRule::LargestRegions: return "largest regions";
-    case MaskRule::NoRegion: return "no region";
+    case MaskRule::NamedColours:
+      return "named colours";
+    case MaskRule::SingleRegion:
+      return "single region";
+    case MaskRule::LargestRegions:
+      return "largest regions";
+    case MaskRule::NoRegion:
+      return "no region";
   }
   return "unknown";
 }
 
 Image apply_mask(const Image& image, const std::vector<uint8_t>& mask) {
-  if (mask.size() != size_t(image.width) * image.height ||
-      image.rgb.size() != 3 * mask.size())
+  if (mask.size() != size_t(image.width) * image.height || image.rgb.size() != 3 * mask.size())
     throw std::invalid_argument("apply_mask: the mask and the image differ in size");
   Image out{image.width, image.height, std::vector<uint8_t>(image.rgb.size(), 0)};
   for (size_t i = 0; i < mask.size(); ++i) {
@@ -57,14 +66,14 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
   p.mentions = find_colour_words(instruction);
   std::vector<Region> regions = propose_regions(p.image, o.regions);
 
-  // Each region's nearest colour word; then, word by word in mentioned order, the nearest region
-  // not yet taken.
+  // Each region's nearest colour word; then, word by word in mentioned order, the largest region
+  // near the word that no earlier word took (the largest, not the nearest: a few rim pixels of a
+  // cube can match its name as well as the cube does).
   std::vector<RankedRegion> ranked;
   for (Region& r : regions) {
     RankedRegion rr{std::move(r), -1, std::numeric_limits<double>::infinity(), 0};
-    const Lab lab = region_lab(rr.region);
     for (size_t m = 0; m < p.mentions.size(); ++m) {
-      const double d = delta_e2000(lab, srgb_to_lab(p.mentions[m].srgb));
+      const double d = colour_distance(rr.region, p.mentions[m].srgb);
       if (d < rr.colour_distance) rr.colour_distance = d, rr.mention = int(m);
     }
     if (rr.mention >= 0) {
@@ -77,15 +86,13 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
   }
   std::vector<int> chosen;
   for (size_t m = 0; m < p.mentions.size() && chosen.size() < 2; ++m) {
-    const Lab word = srgb_to_lab(p.mentions[m].srgb);
-    int best = -1;
-    double best_distance = o.max_colour_distance;
-    for (size_t i = 0; i < ranked.size(); ++i) {
+    for (size_t i = 0; i < ranked.size(); ++i) {  // largest first
       if (std::find(chosen.begin(), chosen.end(), int(i)) != chosen.end()) continue;
-      const double d = delta_e2000(region_lab(ranked[i].region), word);
-      if (d <= best_distance) best = int(i), best_distance = d;
+      if (colour_distance(ranked[i].region, p.mentions[m].srgb) <= o.max_colour_distance) {
+        chosen.push_back(int(i));
+        break;
+      }
     }
-    if (best >= 0) chosen.push_back(best);
   }
   if (p.mentions.empty()) {
     // Regions come largest first.
@@ -114,10 +121,10 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
     p.mask_b = grown(p.regions[size_t(p.region_b)].region.mask, o.image_size, o.grow);
     p.mask_c = grown(p.regions[size_t(p.region_c)].region.mask, o.image_size, o.grow);
   }
-  p.rule = chosen.empty()          ? MaskRule::NoRegion
-           : p.mentions.empty()    ? MaskRule::LargestRegions
-           : chosen.size() == 1    ? MaskRule::SingleRegion
-                                   : MaskRule::NamedColours;
+  p.rule = chosen.empty()       ? MaskRule::NoRegion
+           : p.mentions.empty() ? MaskRule::LargestRegions
+           : chosen.size() == 1 ? MaskRule::SingleRegion
+                                : MaskRule::NamedColours;
   p.masked_b = apply_mask(p.image, p.mask_b);
   p.masked_c = apply_mask(p.image, p.mask_c);
   return p;

@@ -4,8 +4,9 @@
 // from the instruction's colour words (perception/colour_names.h):
 //
 //   1. Every colour word of the instruction, in the order mentioned, is looked up in the colour
-//      table and compared with each region's mean colour by CIEDE2000 in CIELAB. A word takes the
-//      nearest region that an earlier word has not taken, if it lies within max_colour_distance.
+//      table and compared with each region's mean colour by CIEDE2000 in CIELAB, lightness
+//      counting half. A word takes the largest region within max_colour_distance of it that an
+//      earlier word has not taken.
 //   2. The first region taken feeds (i-b), the second (i-c); as in the paper, a single region
 //      feeds both ("Lift the red cube" names one cube, so both encoders watch it).
 //   3. With no colour word that the table knows, the two largest regions are taken instead, and
@@ -29,34 +30,35 @@ namespace slv {
 struct MaskOptions {
   int image_size = 64;  // every input is resized to this square first
   RegionOptions regions;
-  double max_colour_distance = 30;  // CIEDE2000; rendered cubes lie within 24 of their name
-  int grow = 1;                     // pixels
+  double max_colour_distance =
+      24;        // CIEDE2000, kL = 2 (docs/perception.md has the measured margins)
+  int grow = 1;  // pixels
 };
 
 // How the regions were chosen.
 enum class MaskRule {
-  NamedColours,   // two colour words, two regions
-  SingleRegion,   // one region feeds both encoders
-  LargestRegions, // no colour word known: the largest one or two regions
-  NoRegion,       // nothing to show: both masks empty
+  NamedColours,    // two colour words, two regions
+  SingleRegion,    // one region feeds both encoders
+  LargestRegions,  // no colour word known: the largest one or two regions
+  NoRegion,        // nothing to show: both masks empty
 };
 const char* mask_rule_name(MaskRule rule);  // "named colours", "single region", ...
 
 // A region with its grounding: the colour word it is nearest to, and how near.
 struct RankedRegion {
   Region region;
-  int mention = -1;           // index into MaskPrediction::mentions, -1 if none is near
-  double colour_distance = 0; // to that word's colour (CIEDE2000); to the nearest word otherwise
-  double score = 0;           // 1 - distance / 100, clipped to [0, 1]; 0 without colour words
+  int mention = -1;            // index into MaskPrediction::mentions, -1 if none is near
+  double colour_distance = 0;  // to the nearest word's colour (CIEDE2000, kL = 2)
+  double score = 0;            // 1 - distance / 100, clipped to [0, 1]; 0 without colour words
 };
 
 struct MaskPrediction {
-  Image image;                         // the input at image_size x image_size
-  Image masked_b, masked_c;            // what encoders (i-b) and (i-c) see
-  std::vector<uint8_t> mask_b, mask_c; // image_size^2, 1 = shown
-  std::vector<ColourMention> mentions; // the instruction's colour words, in order
-  std::vector<RankedRegion> regions;   // all proposals, best grounded first
-  int region_b = -1, region_c = -1;    // indices into regions, -1 for none
+  Image image;                          // the input at image_size x image_size
+  Image masked_b, masked_c;             // what encoders (i-b) and (i-c) see
+  std::vector<uint8_t> mask_b, mask_c;  // image_size^2, 1 = shown
+  std::vector<ColourMention> mentions;  // the instruction's colour words, in order
+  std::vector<RankedRegion> regions;    // all proposals, best grounded first
+  int region_b = -1, region_c = -1;     // indices into regions, -1 for none
   MaskRule rule = MaskRule::NoRegion;
 };
 

@@ -27,10 +27,10 @@ struct RegionOptions {
 
 struct Region {
   int pixels = 0;
-  double x = 0, y = 0;                  // centroid in pixels (column, row), pixel centres at +0.5
+  double x = 0, y = 0;  // centroid in pixels (column, row), pixel centres at +0.5
   int left = 0, top = 0, right = 0, bottom = 0;  // bounding box, inclusive
-  std::array<double, 3> mean_rgb{};     // 0..255
-  std::vector<uint8_t> mask;            // width * height, 1 inside
+  std::array<double, 3> mean_rgb{};              // 0..255
+  std::vector<uint8_t> mask;                     // width * height, 1 inside
 };
 
 // The regions of `image`, largest first. Throws std::invalid_argument for a malformed image.

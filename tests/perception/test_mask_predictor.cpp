@@ -26,7 +26,7 @@ Image scene(const std::vector<Square>& squares, int size = 64) {
   };
   fill(0, 0, size, size, {kTable[0], kTable[1], kTable[2]});
   const int s = size / 64;
-  fill(28 * s, 0, 8 * s, 30 * s, {128, 128, 130});  // the arm
+  fill(28 * s, 0, 8 * s, 30 * s, {128, 128, 130});       // the arm
   fill(26 * s, 30 * s, 12 * s, 5 * s, {240, 240, 240});  // the hand
   fill(30 * s, 35 * s, 4 * s, 20 * s, {150, 136, 116});  // its shadow on the table
   for (const Square& q : squares) fill(q.x * s, q.y * s, q.size * s, q.size * s, q.rgb);
@@ -85,11 +85,11 @@ TEST(MaskPredictor, WithoutAColourWordTheLargestRegionsAreShown) {
 }
 
 TEST(MaskPredictor, AColourThatIsNotThereShowsNothing) {
-  const MaskPrediction p = predict_masks(scene({kRed, kGreen, kBlue}), "Lift the yellow cube");
+  const MaskPrediction p = predict_masks(scene({kRed, kGreen, kBlue}), "Lift the orange cube");
   EXPECT_EQ(p.rule, MaskRule::NoRegion);
   EXPECT_EQ(p.region_b, -1);
-  EXPECT_TRUE(std::all_of(p.masked_b.rgb.begin(), p.masked_b.rgb.end(),
-                          [](uint8_t v) { return v == 0; }));
+  EXPECT_TRUE(
+      std::all_of(p.masked_b.rgb.begin(), p.masked_b.rgb.end(), [](uint8_t v) { return v == 0; }));
   EXPECT_EQ(p.regions.size(), 3u) << "the proposals are still reported";
 }
 
