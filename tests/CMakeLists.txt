@@ -49,8 +49,10 @@ target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
-             perception/test_mask_predictor.cpp)
+             perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp)
 target_link_libraries(test_perception PRIVATE slv_perception)
+target_compile_definitions(test_perception
+                           PRIVATE SLV_MASK_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/perception/fixtures")
 
 # The simulator client: success checks, layouts and episode specs on fixed
 # states; the scene's physics and kinematics; headless rendering.
@@ -71,3 +73,7 @@ endfunction()
 slv_add_render_test(test_sim_renderer sim/test_renderer.cpp)
 slv_add_render_test(test_sim_collect sim/test_collect.cpp)
 slv_add_render_test(test_sim_mask_grounding sim/test_mask_grounding.cpp)
+
+# Writes tests/perception/fixtures/ (not a test: its output is committed).
+add_executable(make_mask_fixtures sim/make_mask_fixtures.cpp)
+target_link_libraries(make_mask_fixtures PRIVATE slv_sim)

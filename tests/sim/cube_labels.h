@@ -1,5 +1,6 @@
 // Ground truth for the perception tests: which cube each pixel of the front camera shows, from the
-// renderer's geom-id view (0 none, 1 + CubeColour for a cube).
+// renderer's geom-id view (0 none, 1 + CubeColour for a cube), and expert episodes recorded with
+// it frame by frame.
 #pragma once
 
 #include <cstdint>
@@ -7,7 +8,9 @@
 #include <vector>
 
 #include "perception/mask_predictor.h"
+#include "policy.h"
 #include "renderer.h"
+#include "runner.h"
 #include "scene.h"
 
 namespace slv::sim {
@@ -36,6 +39,33 @@ inline bool region_is_cube(const Region& region, const std::vector<uint8_t>& lab
   int on = 0;
   for (size_t i = 0; i < labels.size(); ++i) on += region.mask[i] && labels[i] == 1 + int(c);
   return 2 * on >= region.pixels;
+}
+
+struct LabelledFrame {
+  Image image;
+  std::vector<uint8_t> labels;
+};
+
+// The scripted expert, keeping every front image it is shown with its ground-truth labels.
+class LabellingExpert : public ExpertPolicy {
+ public:
+  explicit LabellingExpert(Renderer& renderer) : renderer_(renderer) {}
+  Joints act(const Observation& now) override {
+    frames.push_back({*now.image, cube_labels(renderer_, *now.scene)});
+    return ExpertPolicy::act(now);
+  }
+  std::vector<LabelledFrame> frames;
+
+ private:
+  Renderer& renderer_;
+};
+
+// Runs one expert episode and returns its frames with labels.
+inline std::vector<LabelledFrame> labelled_episode(Scene& scene, Renderer& renderer,
+                                                   const EpisodeSpec& spec) {
+  LabellingExpert expert(renderer);
+  run_episode(scene, renderer, expert, spec);
+  return std::move(expert.frames);
 }
 
 }  // namespace slv::sim
