@@ -50,11 +50,13 @@ add_library(slv_perception
   perception/colour_names.cpp
   perception/image.cpp
   perception/mask_predictor.cpp
+  perception/prepare_dataset.cpp
   perception/regions.cpp
 )
 target_include_directories(slv_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${OpenCV_INCLUDE_DIR})
 target_link_libraries(slv_perception PUBLIC slv_model ${OpenCV_LIBS})
 
 # The training pipeline's command line.
-add_executable(slv-train tools/slv_train.cpp tools/epochs.cpp tools/progress.cpp)
-target_link_libraries(slv-train PRIVATE slv_model)
+add_executable(slv-train tools/slv_train.cpp tools/data_commands.cpp tools/epochs.cpp
+                         tools/progress.cpp)
+target_link_libraries(slv-train PRIVATE slv_perception)

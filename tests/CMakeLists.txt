@@ -49,7 +49,8 @@ target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
-             perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp)
+             perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp
+             perception/test_prepare_dataset.cpp)
 target_link_libraries(test_perception PRIVATE slv_perception)
 target_compile_definitions(test_perception
                            PRIVATE SLV_MASK_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/perception/fixtures")

@@ -1,5 +1,7 @@
 // slv-train: the training pipeline on the command line (DESIGN §4.5, §4.6, §4.9).
 //
+//   corpus     write the paraphrase corpus (training sentences) and the held-out sentences
+//   prepare    turn recorded demonstrations into a prepared dataset with masks
 //   tokenizer  train the byte-level BPE vocabulary on text files
 //   lm         pretrain the RWKV on text files (it is frozen afterwards)
 //   joint      train SATrRNN, the SLV connectors and one SLV per sequence on a prepared dataset,
@@ -22,6 +24,7 @@
 #include "bundle/bundle.h"
 #include "io/sha256.h"
 #include "rwkv/checkpoint.h"
+#include "tools/data_commands.h"
 #include "tools/epochs.h"
 #include "train/dataset.h"
 #include "train/lm_trainer.h"
@@ -286,7 +289,9 @@ int main(int argc, char** argv) {
   using namespace slv::tools;
   slv::retain_freed_memory();
 
-  CLI::App app{"Trains the slv model: tokenizer -> lm -> joint; info lists a model's parameters."};
+  CLI::App app{
+      "Trains the slv model: corpus, prepare -> tokenizer -> lm -> joint; info lists a model's "
+      "parameters."};
   app.option_defaults()->always_capture_default();
   app.require_subcommand(1);
   app.fallthrough();  // --threads and --seed may also follow the subcommand
@@ -294,6 +299,21 @@ int main(int argc, char** argv) {
   Common common;
   app.add_option("--threads", common.threads, "Compute threads")->check(CLI::PositiveNumber);
   app.add_option("--seed", common.seed, "Seed of initialisation, shuffling and noise");
+
+  CorpusArgs corpus_args;
+  CLI::App* corpus = app.add_subcommand(
+      "corpus", "Write the paraphrase corpus: OUT/train.txt and the held-out OUT/test.txt");
+  corpus->add_option("--out", corpus_args.out, "Output folder");
+
+  PrepareArgs prepare_args;
+  CLI::App* prepare = app.add_subcommand(
+      "prepare", "Turn recorded demonstrations (slv-sim collect) into a prepared dataset");
+  prepare
+      ->add_option("--demonstrations", prepare_args.demonstrations,
+                   "Folder written by slv-sim collect")
+      ->check(CLI::ExistingDirectory);
+  prepare->add_option("--out", prepare_args.out, "Prepared dataset folder");
+  prepare->add_flag("--force", prepare_args.force, "Prepare again even if OUT is up to date");
 
   TokenizerArgs tok;
   CLI::App* tokenizer = app.add_subcommand(
@@ -369,6 +389,8 @@ int main(int argc, char** argv) {
   }
   try {
     slv::set_num_threads(common.threads);
+    if (*corpus) run_corpus(corpus_args);
+    if (*prepare) run_prepare(prepare_args);
     if (*tokenizer) run_tokenizer(tok);
     if (*lm) run_lm(lm_args, common);
     if (*joint) run_joint(joint_args, common);

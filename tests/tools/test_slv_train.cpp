@@ -11,7 +11,9 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "text/paraphrase.h"
 #include "train/dataset.h"
+#include "train/demonstrations.h"
 
 namespace slv {
 namespace {
@@ -142,6 +144,48 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
 }
 
+TEST_F(SlvTrain, CorpusWritesEveryParaphraseOfEachSplit) {
+  ASSERT_EQ(run("corpus --out corpus"), 0) << err_;
+  size_t train = 0, test = 0;
+  for (const InstructionMeaning& m : all_meanings()) {
+    train += generate_paraphrases(m, ParaphraseSplit::Train).size();
+    test += generate_paraphrases(m, ParaphraseSplit::Test).size();
+  }
+  const std::string train_text = read(dir_ / "corpus/train.txt");
+  EXPECT_EQ(size_t(std::count(train_text.begin(), train_text.end(), '\n')), train);
+  const std::string test_text = read(dir_ / "corpus/test.txt");
+  EXPECT_EQ(size_t(std::count(test_text.begin(), test_text.end(), '\n')), test);
+  EXPECT_THAT(train_text, HasSubstr("Stack the red cube to the green\n"));
+  EXPECT_THAT(out_, HasSubstr("stack"));
+}
+
+TEST_F(SlvTrain, PrepareWritesADatasetOnceAndKeepsItWhileItsSourceIsUnchanged) {
+  DemonstrationSet set;
+  set.image_size = 16;
+  set.joint_names = {"a", "gripper"};
+  set.joint_lower = {-1, 0};
+  set.joint_upper = {1, 0.04};
+  for (const char* colour : {"red", "blue"}) {
+    Demonstration d;
+    d.instruction = std::string("Lift the ") + colour + " cube";
+    d.episode = {{"task", "lift"}, {"cube", colour}};
+    d.joints = Tensor::of({2, 2}, {0, 0.04f, 0.5f, 0});
+    d.images = Tensor(Shape{2, 16, 16, 3});
+    d.images.data.setConstant(200);
+    set.sequences.push_back(d);
+  }
+  write_demonstrations((dir_ / "demos").string(), set);
+  ASSERT_EQ(run("prepare --demonstrations demos --out prepared"), 0) << err_;
+  EXPECT_THAT(out_, HasSubstr("prepared 2 sequences, 4 frames"));
+  const std::vector<DatasetSequence> prepared = read_dataset((dir_ / "prepared").string());
+  ASSERT_EQ(prepared.size(), 2u);
+  EXPECT_EQ(prepared[0].images.shape, (Shape{2, 3, 64, 64})) << "resized to the model's input";
+  ASSERT_EQ(run("prepare --demonstrations demos --out prepared"), 0) << err_;
+  EXPECT_THAT(out_, HasSubstr("is up to date"));
+  ASSERT_EQ(run("prepare --demonstrations demos --out prepared --force"), 0) << err_;
+  EXPECT_THAT(out_, HasSubstr("prepared 2 sequences"));
+}
+
 TEST_F(SlvTrain, FailuresAreOneLineWithExitCode1) {
   fs::create_directories(dir_ / "empty");
   std::ofstream(dir_ / "tokenizer.json") << "{}";
@@ -160,7 +204,8 @@ TEST_F(SlvTrain, FailuresAreOneLineWithExitCode1) {
 
 TEST_F(SlvTrain, HelpShowsEverySubcommandAndTheDefaults) {
   ASSERT_EQ(run("--help"), 0);
-  for (const char* sub : {"tokenizer", "lm", "joint", "info", "--threads", "--seed"})
+  for (const char* sub :
+       {"corpus", "prepare", "tokenizer", "lm", "joint", "info", "--threads", "--seed"})
     EXPECT_THAT(out_, HasSubstr(sub));
   // --threads and --seed also work after the subcommand.
   ASSERT_EQ(run("info --threads 1 --seed 2"), 0) << err_;

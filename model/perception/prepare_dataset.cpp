@@ -1,0 +1,97 @@
+#include "perception/prepare_dataset.h"
+
+#include <stdexcept>
+
+#include "text/paraphrase.h"
+
+namespace slv {
+namespace {
+
+// An RGB image into channels-first [3, S, S] at [low, high].
+Tensor channels_first(const Image& image, const Normalisation& n) {
+  const Index s = image.width, pixels = Index(image.width) * image.height;
+  Tensor t(Shape{3, Index(image.height), s});
+  const float scale = (n.high - n.low) / 255.0f;
+  for (Index i = 0; i < pixels; ++i)
+    for (Index c = 0; c < 3; ++c)
+      t.data[c * pixels + i] = n.low + scale * image.rgb[size_t(3 * i + c)];
+  return t;
+}
+
+// The task of a recorded episode, as the paraphrase grammar knows it.
+InstructionMeaning meaning_of(const nlohmann::json& episode, const std::string& where) {
+  const auto text = [&](const char* key) {
+    const auto it = episode.find(key);
+    if (it == episode.end() || !it->is_string())
+      throw std::runtime_error(where + ": the episode has no \"" + key + "\"");
+    return it->get<std::string>();
+  };
+  const std::string task = text("task");
+  InstructionMeaning m;
+  if (task == "lift") {
+    m = {InstructionTask::Lift, text("cube"), ""};
+  } else if (task == "roll") {
+    m = {InstructionTask::Roll, text("cube"), ""};
+  } else if (task == "stack") {
+    m = {InstructionTask::Stack, text("cube"), text("base")};
+  } else {
+    throw std::runtime_error(where + ": unknown task \"" + task + "\"");
+  }
+  return m;
+}
+
+}  // namespace
+
+ModelImages model_images(const MaskPrediction& p, const Normalisation& n) {
+  return {channels_first(p.image, n), channels_first(p.masked_b, n), channels_first(p.masked_c, n)};
+}
+
+Normalisation demonstration_normalisation(const DemonstrationSet& set) {
+  Normalisation n;
+  n.joint_min.assign(set.joint_lower.begin(), set.joint_lower.end());
+  n.joint_max.assign(set.joint_upper.begin(), set.joint_upper.end());
+  return n;
+}
+
+std::vector<DatasetSequence> prepare_dataset(const DemonstrationSet& set, const MaskOptions& masks,
+                                             PrepareReport* report) {
+  const Normalisation n = demonstration_normalisation(set);
+  const Index size = masks.image_size, joints = Index(set.joint_names.size());
+  std::vector<DatasetSequence> out;
+  PrepareReport r;
+  for (const Demonstration& d : set.sequences) {
+    const InstructionMeaning meaning = meaning_of(d.episode, d.file);
+    const Index frames = d.images.shape[0];
+    DatasetSequence s;
+    for (Tensor* t : {&s.images, &s.masks_b, &s.masks_c}) *t = Tensor(Shape{frames, 3, size, size});
+    s.joints = Tensor(Shape{frames, joints});
+    const Index in_pixels = d.images.shape[1] * d.images.shape[2] * 3, out_values = 3 * size * size;
+    for (Index f = 0; f < frames; ++f) {
+      Image image{int(d.images.shape[2]), int(d.images.shape[1]),
+                  std::vector<uint8_t>(size_t(in_pixels))};
+      for (Index i = 0; i < in_pixels; ++i)
+        image.rgb[size_t(i)] = uint8_t(d.images.data[f * in_pixels + i]);
+      const MaskPrediction p = predict_masks(image, d.instruction, masks);
+      r.rules[p.rule] += 1;
+      const ModelImages m = model_images(p, n);
+      s.images.data.segment(f * out_values, out_values) = m.image.data;
+      s.masks_b.data.segment(f * out_values, out_values) = m.masked_b.data;
+      s.masks_c.data.segment(f * out_values, out_values) = m.masked_c.data;
+      for (Index j = 0; j < joints; ++j) {
+        const float lo = n.joint_min[size_t(j)], hi = n.joint_max[size_t(j)];
+        s.joints.data[f * joints + j] =
+            n.low + (n.high - n.low) * (d.joints.data[f * joints + j] - lo) / (hi - lo);
+      }
+    }
+    for (const Paraphrase& p : generate_paraphrases(meaning, ParaphraseSplit::Train))
+      s.instructions.push_back(p.text);
+    s.task = d.instruction;
+    r.frames += int(frames);
+    r.sequences += 1;
+    out.push_back(std::move(s));
+  }
+  if (report) *report = r;
+  return out;
+}
+
+}  // namespace slv
