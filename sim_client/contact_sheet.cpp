@@ -21,6 +21,8 @@ Image contact_sheet(const std::vector<Image>& frames, const SheetOptions& o) {
   if (frames.empty()) throw std::invalid_argument("contact sheet: no frames");
   if (o.every < 1 || o.columns < 1 || o.columns > 1000 || o.scale < 1 || o.scale > 16)
     throw std::invalid_argument("contact sheet: every >= 1, columns 1..1000, scale 1..16");
+  if (!o.labels.empty() && o.labels.size() != frames.size())
+    throw std::invalid_argument("contact sheet: one label per frame");
   const int w = frames[0].width, h = frames[0].height;
   for (const Image& f : frames) {
     if (f.width != w || f.height != h || f.rgb.size() != size_t(3) * w * h)
@@ -44,11 +46,32 @@ Image contact_sheet(const std::vector<Image>& frames, const SheetOptions& o) {
     const int y = title + kGap + int(k / columns) * (tile_h + kLabelHeight + kGap);
     cv::resize(frame, sheet(cv::Rect(x, y, tile_w, tile_h)), {tile_w, tile_h}, 0, 0,
                cv::INTER_NEAREST);
-    put_text(sheet, std::to_string(shown[k]), {x + 1, y + tile_h + kLabelHeight - 3}, 0.35);
+    const std::string label =
+        o.labels.empty() ? std::to_string(shown[k]) : o.labels[size_t(shown[k])];
+    put_text(sheet, label, {x + 1, y + tile_h + kLabelHeight - 3}, 0.35);
   }
   Image out{sheet.cols, sheet.rows, {}};
   out.rgb.assign(sheet.data, sheet.data + sheet.total() * 3);  // the Mat is continuous, RGB order
   return out;
+}
+
+Image mask_sheet(const MaskPrediction& p, int scale, const std::string& title) {
+  Image regions{p.image.width, p.image.height, std::vector<uint8_t>(p.image.rgb.size(), 0)};
+  for (size_t r = 0; r < p.regions.size(); ++r) {
+    const bool chosen = int(r) == p.region_b || int(r) == p.region_c;
+    const Region& region = p.regions[r].region;
+    for (size_t i = 0; i < region.mask.size(); ++i) {
+      if (!region.mask[i]) continue;
+      for (size_t c = 0; c < 3; ++c)
+        regions.rgb[3 * i + c] = uint8_t(region.mean_rgb[c] * (chosen ? 1.0 : 0.4));
+    }
+  }
+  SheetOptions o;
+  o.every = 1;
+  o.scale = scale;
+  o.title = title;
+  o.labels = {"image", "regions", "(i-b)", "(i-c)"};
+  return contact_sheet({p.image, regions, p.masked_b, p.masked_c}, o);
 }
 
 }  // namespace slv::sim

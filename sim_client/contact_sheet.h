@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "perception/mask_predictor.h"
 #include "renderer.h"
 
 namespace slv::sim {
@@ -16,10 +17,17 @@ struct SheetOptions {
   int columns = 10;  // tiles per row
   int scale = 2;     // each pixel as scale x scale
   std::string title;
+  std::vector<std::string> labels;  // one per frame in place of the frame numbers, if given
 };
 
-// Throws std::invalid_argument for no frames, frames of different sizes or
-// options out of range (every, columns 1..1000, scale 1..16).
+// Throws std::invalid_argument for no frames, frames of different sizes,
+// labels that are not one per frame, or options out of range (every, columns
+// 1..1000, scale 1..16).
 Image contact_sheet(const std::vector<Image>& frames, const SheetOptions& options);
+
+// What the mask predictor made of an image (`slv-sim masks`): the image, the
+// region proposals (each in its mean colour, the chosen ones bright, the
+// others dimmed), and what encoders (i-b) and (i-c) see, in one row.
+Image mask_sheet(const MaskPrediction& prediction, int scale, const std::string& title);
 
 }  // namespace slv::sim

@@ -102,7 +102,7 @@ void grasp(const Scene& scene, CubeColour cube, Style& style, std::vector<Waypoi
 std::vector<Waypoint> plan_lift(const Scene& scene, const TaskGoal& goal, Style& style) {
   std::vector<Waypoint> plan;
   grasp(scene, goal.cube, style, plan);
-  const Waypoint& held = plan.back();
+  const Waypoint held = plan.back();  // a copy: the next push_back may move the plan
   plan.push_back({at_height(held.tcp, kLiftHeight), held.yaw, 0.0, style.steps(12)});
   plan.push_back({plan.back().tcp, held.yaw, 0.0, style.steps(8)});
   return plan;

@@ -23,8 +23,8 @@ std::vector<uint8_t> grown(const std::vector<uint8_t>& mask, int size, int grow)
 }
 
 // The shaded sides of a cube differ from its name mostly in lightness, so lightness counts half
-// (CIEDE2000's kL = 2, as in textile matching): rendered cubes then lie within 21 of their
-// colour's name and at least 33 from the other cubes' names.
+// (CIEDE2000's kL = 2, as in textile matching): rendered cubes then lie within about 25 of
+// their colour's name and at least 33 from the other cubes' names.
 constexpr double kLightnessWeight = 2;
 
 double colour_distance(const Region& r, const Srgb8& word) {

@@ -30,8 +30,9 @@ namespace slv {
 struct MaskOptions {
   int image_size = 64;  // every input is resized to this square first
   RegionOptions regions;
-  double max_colour_distance =
-      24;        // CIEDE2000, kL = 2 (docs/perception.md has the measured margins)
+  // CIEDE2000 with kL = 2: rendered cubes lay within 25.4 of their names, and 33 or more from the
+  // names of the other cubes (docs/perception.md).
+  double max_colour_distance = 28;
   int grow = 1;  // pixels
 };
 

@@ -103,10 +103,13 @@
             conaffinity="0" material="table_mat"/>
     </body>
 
-    <!-- The model's 64x64 view: from beyond the far edge of the work area, 45 degrees down onto it,
-         so that the test range (x 0.40..0.62, y -0.2..0.2), the hand above it and the hand at home
-         fill the image; a 4 cm cube covers about 15 pixels of the 64x64 image. -->
-    <camera name="front" pos="1.1 0 0.8" xyaxes="0 1 0 -0.7071 0 0.7071" fovy="42"/>
+    <!-- The model's 64x64 view: from the front right, beyond the table's corner, looking at
+         (0.5, 0, 0.2), so that the test range (x 0.40..0.62, y -0.2..0.2), the hand above it and
+         the fingers at home are in the image. From straight ahead the hand hid the cube it held
+         in 37 % of the frames of expert episodes; from here in none. A 4 cm cube covers about
+         14 pixels of the 64x64 image. -->
+    <camera name="front" pos="1.05 -0.55 0.8" xyaxes="0.7071 0.7071 0 -0.4319 0.4319 0.7918"
+            fovy="40"/>
     <!-- The video view: from the front, off to the robot's right; the whole robot and table. -->
     <camera name="video" pos="1.45 -1.15 1.05" xyaxes="0.7071 0.7071 0 -0.3121 0.3121 0.8973"
             fovy="45"/>

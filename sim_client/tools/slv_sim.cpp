@@ -5,6 +5,7 @@
 //   run     run the episodes of a spec file with a policy, one JSON result per episode
 //   collect record the demonstration dataset with the scripted expert
 //   show    write a contact sheet PNG of one recorded demonstration
+//   masks   show what the mask predictor makes of an image and an instruction
 //
 // Every failure ends with a one-line message on stderr and exit code 1.
 #include <CLI/CLI.hpp>
@@ -181,6 +182,28 @@ void show(const ShowArgs& a) {
   std::cout << "wrote " << a.out << " (" << d.file << ", " << frames.size() << " frames)\n";
 }
 
+struct MasksArgs {
+  std::string image;
+  std::string instruction;
+  int scale = 3;
+  std::string out = "masks.png";
+};
+
+void masks(const MasksArgs& a) {
+  const MaskPrediction p = predict_masks(read_image(a.image), a.instruction);
+  write_png(mask_sheet(p, a.scale, "\"" + a.instruction + "\": " + mask_rule_name(p.rule)), a.out);
+  std::cout << "wrote " << a.out << ": rule " << mask_rule_name(p.rule) << "\n";
+  for (size_t r = 0; r < p.regions.size(); ++r) {
+    const RankedRegion& rr = p.regions[r];
+    std::printf("  region %zu: %d px at (%.1f, %.1f), rgb %.0f %.0f %.0f, colour distance %.1f%s\n",
+                r, rr.region.pixels, rr.region.x, rr.region.y, rr.region.mean_rgb[0],
+                rr.region.mean_rgb[1], rr.region.mean_rgb[2], rr.colour_distance,
+                int(r) == p.region_b   ? (int(r) == p.region_c ? ", (i-b) and (i-c)" : ", (i-b)")
+                : int(r) == p.region_c ? ", (i-c)"
+                                       : "");
+  }
+}
+
 int run_cli(int argc, char** argv) {
   CLI::App app{"slv-sim: the simulated Panda, its tasks and episodes"};
   app.require_subcommand(1);
@@ -237,12 +260,20 @@ int run_cli(int argc, char** argv) {
   w->add_option("--scale", show_args.sheet.scale, "pixel size")->check(CLI::Range(1, 16));
   w->add_option("--out", show_args.out, "PNG file");
 
+  MasksArgs masks_args;
+  CLI::App* m = app.add_subcommand("masks", "show the mask predictor's choice for an image");
+  m->add_option("--image", masks_args.image, "PNG or JPEG, any size")->required();
+  m->add_option("--instruction", masks_args.instruction)->required();
+  m->add_option("--scale", masks_args.scale, "pixel size")->check(CLI::Range(1, 16));
+  m->add_option("--out", masks_args.out, "PNG file");
+
   CLI11_PARSE(app, argc, argv);
   if (*r) render(render_args);
   if (*s) specs(spec_args);
   if (*u) run(run_args);
   if (*c) collect(collect_options, collect_out);
   if (*w) show(show_args);
+  if (*m) masks(masks_args);
   return 0;
 }
 
