@@ -34,6 +34,70 @@ double colour_distance(const Region& r, const Srgb8& word) {
 
 }  // namespace
 
+namespace {
+
+// One field of the options: its JSON name, where it lives and its valid range.
+struct OptionField {
+  const char* name;
+  double lo, hi;
+  double MaskOptions::*real;
+  int MaskOptions::*integer;
+  double RegionOptions::*region_real;
+  int RegionOptions::*region_integer;
+};
+
+const std::vector<OptionField>& option_fields() {
+  static const std::vector<OptionField> fields = {
+      {"image_size", 8, 1024, nullptr, &MaskOptions::image_size, nullptr, nullptr},
+      {"min_saturation", 0, 1, nullptr, nullptr, &RegionOptions::min_saturation, nullptr},
+      {"min_value", 0, 1, nullptr, nullptr, &RegionOptions::min_value, nullptr},
+      {"hue_tolerance", 0, 180, nullptr, nullptr, &RegionOptions::hue_tolerance, nullptr},
+      {"min_pixels", 1, 1 << 20, nullptr, nullptr, nullptr, &RegionOptions::min_pixels},
+      {"max_area_fraction", 0, 1, nullptr, nullptr, &RegionOptions::max_area_fraction, nullptr},
+      {"max_colour_distance", 0, 200, &MaskOptions::max_colour_distance, nullptr, nullptr, nullptr},
+      {"grow", 0, 16, nullptr, &MaskOptions::grow, nullptr, nullptr},
+  };
+  return fields;
+}
+
+}  // namespace
+
+nlohmann::json mask_options_json(const MaskOptions& o) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const OptionField& f : option_fields()) {
+    if (f.real) out[f.name] = o.*f.real;
+    if (f.integer) out[f.name] = o.*f.integer;
+    if (f.region_real) out[f.name] = o.regions.*f.region_real;
+    if (f.region_integer) out[f.name] = o.regions.*f.region_integer;
+  }
+  return out;
+}
+
+MaskOptions parse_mask_options(const nlohmann::json& json) {
+  if (!json.is_object()) throw std::invalid_argument("mask options must be a JSON object");
+  MaskOptions o;
+  for (const auto& [key, value] : json.items()) {
+    const auto& fields = option_fields();
+    const auto f = std::find_if(fields.begin(), fields.end(),
+                                [&](const OptionField& f) { return key == f.name; });
+    if (f == fields.end())
+      throw std::invalid_argument("mask options: unknown field \"" + key + "\"");
+    const bool integer = f->integer || f->region_integer;
+    if (!value.is_number() || (integer && !value.is_number_integer()))
+      throw std::invalid_argument("mask options: " + key + " must be " +
+                                  (integer ? "an integer" : "a number"));
+    const double v = value.get<double>();
+    if (!(v >= f->lo && v <= f->hi))
+      throw std::invalid_argument("mask options: " + key + " must lie in [" +
+                                  std::to_string(f->lo) + ", " + std::to_string(f->hi) + "]");
+    if (f->real) o.*f->real = v;
+    if (f->integer) o.*f->integer = int(v);
+    if (f->region_real) o.regions.*f->region_real = v;
+    if (f->region_integer) o.regions.*f->region_integer = int(v);
+  }
+  return o;
+}
+
 const char* mask_rule_name(MaskRule rule) {
   switch (rule) {
     case MaskRule::NamedColours:

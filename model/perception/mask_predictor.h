@@ -18,6 +18,7 @@
 // out, is kept. Masks a client sends replace the predicted ones (masked_images below).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,12 @@ struct MaskOptions {
   double max_colour_distance = 28;
   int grow = 1;  // pixels
 };
+
+// The options as JSON (the bundle's "mask_predictor" entry and the prepared dataset's stamp),
+// every field written; reading takes any subset of the fields over the defaults and throws
+// std::invalid_argument naming an unknown field, a wrong type or a value out of range.
+nlohmann::json mask_options_json(const MaskOptions& options);
+MaskOptions parse_mask_options(const nlohmann::json& json);
 
 // How the regions were chosen.
 enum class MaskRule {

@@ -15,21 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-constexpr char kStamp[] = "prepared_from.json";
-
 const char* task_word(InstructionTask t) {
   return t == InstructionTask::Lift ? "lift" : t == InstructionTask::Roll ? "roll" : "stack";
-}
-
-json mask_options_json(const MaskOptions& o) {
-  return {{"image_size", o.image_size},
-          {"min_saturation", o.regions.min_saturation},
-          {"min_value", o.regions.min_value},
-          {"hue_tolerance", o.regions.hue_tolerance},
-          {"min_pixels", o.regions.min_pixels},
-          {"max_area_fraction", o.regions.max_area_fraction},
-          {"max_colour_distance", o.max_colour_distance},
-          {"grow", o.grow}};
 }
 
 }  // namespace
@@ -60,7 +47,7 @@ void run_prepare(const PrepareArgs& a) {
   const DemonstrationSet set = read_demonstrations(a.demonstrations);
   const json stamp = {{"demonstrations_content_sha256", set.content_sha256},
                       {"mask_options", mask_options_json(a.masks)}};
-  const fs::path stamp_path = fs::path(a.out) / kStamp;
+  const fs::path stamp_path = fs::path(a.out) / kPreparedStamp;
   if (!a.force && fs::exists(stamp_path) && fs::exists(fs::path(a.out) / "manifest.json")) {
     try {
       if (json::parse(read_file_bytes(stamp_path.string())) == stamp) {

@@ -9,6 +9,9 @@
 
 namespace slv::tools {
 
+// In a prepared dataset folder: what it was prepared from and with which mask options.
+inline constexpr char kPreparedStamp[] = "prepared_from.json";
+
 struct CorpusArgs {
   std::string out = "corpus";
 };

@@ -221,8 +221,16 @@ void run_joint(const JointArgs& a, const Common& common) {
                  {"language", s.language}};
   };
   const Outcome outcome = train_epochs(a.schedule, hooks);
-  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{},
-                        nlohmann::json::object(), model_card(a, common, config, data, outcome)};
+  // Serving must mask images as the data was masked: the options travel in the bundle (none for
+  // a dataset prepared elsewhere, which leaves the defaults).
+  nlohmann::json masks = nlohmann::json::object();
+  const fs::path stamp = fs::path(a.data) / kPreparedStamp;
+  if (fs::exists(stamp)) {
+    masks = mask_options_json(
+        parse_mask_options(nlohmann::json::parse(read_file(stamp.string())).at("mask_options")));
+  }
+  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{}, masks,
+                        model_card(a, common, config, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
   std::cerr << "wrote the model bundle " << out << "\n";

@@ -134,6 +134,34 @@ TEST(MaskPredictor, AnyImageSizeIsResizedFirst) {
   EXPECT_NEAR(p.regions[0].region.x, kBlue.x + kBlue.size / 2.0, 0.6);
 }
 
+TEST(MaskOptions, RoundTripThroughJsonAndStrictReading) {
+  MaskOptions o;
+  o.grow = 3;
+  o.max_colour_distance = 12.5;
+  o.regions.min_pixels = 7;
+  const MaskOptions back = parse_mask_options(mask_options_json(o));
+  EXPECT_EQ(back.grow, 3);
+  EXPECT_EQ(back.max_colour_distance, 12.5);
+  EXPECT_EQ(back.regions.min_pixels, 7);
+  EXPECT_EQ(mask_options_json(back), mask_options_json(o));
+  EXPECT_EQ(mask_options_json(parse_mask_options(nlohmann::json::object())),
+            mask_options_json(MaskOptions{}));
+  const auto error = [](const nlohmann::json& j) -> std::string {
+    try {
+      parse_mask_options(j);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(parsed)";
+  };
+  EXPECT_EQ(error({{"colour", 1}}), "mask options: unknown field \"colour\"");
+  EXPECT_EQ(error({{"grow", 1.5}}), "mask options: grow must be an integer");
+  EXPECT_EQ(error({{"min_value", "high"}}), "mask options: min_value must be a number");
+  EXPECT_NE(error({{"image_size", 4}}).find("image_size must lie in"), std::string::npos);
+  EXPECT_NE(error({{"min_saturation", 1.5}}).find("must lie in"), std::string::npos);
+  EXPECT_EQ(error(nlohmann::json::array()), "mask options must be a JSON object");
+}
+
 TEST(MaskPredictor, ApplyMaskRefusesAMaskOfAnotherSize) {
   EXPECT_THROW(apply_mask(scene({}), std::vector<uint8_t>(63 * 64)), std::invalid_argument);
   EXPECT_THROW(predict_masks(Image{2, 2, {}}, "Lift the red cube"), std::invalid_argument);

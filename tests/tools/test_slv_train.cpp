@@ -77,6 +77,9 @@ class SlvTrain : public testing::Test {
     corpus.close();
     std::ofstream(dir_ / "test.txt") << "Raise the green cube\nTip over the blue block\n";
     write_dataset((dir_ / "data").string(), data);
+    // As `prepare` leaves it, with mask options that are not the defaults.
+    std::ofstream(dir_ / "data/prepared_from.json")
+        << R"({"demonstrations_content_sha256": "x", "mask_options": {"grow": 2}})";
     ASSERT_EQ(run("--threads 1 tokenizer --corpus corpus.txt --vocab 300"), 0) << err_;
     ASSERT_EQ(run("--threads 1 lm --corpus corpus.txt --test test.txt --layers 1 --width 16 "
                   "--epochs 2 --batch 4"),
@@ -112,6 +115,10 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   for (const char* file : {"model.safetensors", "config.json", "tokenizer.json", "card.md"})
     EXPECT_TRUE(fs::is_regular_file(dir_ / "joint/bundle" / file)) << file;
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"), HasSubstr("3 sequences, 12 frames"));
+  // The data's mask options travel in the bundle, every field written.
+  const json masks = json::parse(read(dir_ / "joint/bundle/config.json"))["mask_predictor"];
+  EXPECT_EQ(masks["grow"], 2);
+  EXPECT_EQ(masks["image_size"], 64);
   const std::vector<json> log = log_lines(dir_ / "joint/log.jsonl");
   ASSERT_EQ(log.size(), 2u);
   for (size_t i = 0; i < log.size(); ++i) {
