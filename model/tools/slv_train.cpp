@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "bundle/bundle.h"
+#include "io/files.h"
 #include "io/sha256.h"
 #include "rwkv/checkpoint.h"
 #include "tools/data_commands.h"
@@ -76,14 +77,8 @@ struct InfoArgs {
   std::string bundle;
 };
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 std::string file_sha256(const std::string& path) {
-  const std::string bytes = read_file(path);
+  const std::string bytes = read_file_bytes(path);
   return sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
 }
 
@@ -91,7 +86,7 @@ std::string file_sha256(const std::string& path) {
 std::vector<std::string> read_lines(const std::vector<std::string>& files) {
   std::vector<std::string> lines;
   for (const std::string& file : files) {
-    std::istringstream in(read_file(file));
+    std::istringstream in(read_file_bytes(file));
     for (std::string line; std::getline(in, line);) {
       if (!line.empty() && line.back() == '\r') line.pop_back();
       if (!line.empty()) lines.push_back(line);
@@ -227,7 +222,7 @@ void run_joint(const JointArgs& a, const Common& common) {
   const fs::path stamp = fs::path(a.data) / kPreparedStamp;
   if (fs::exists(stamp)) {
     masks = mask_options_json(
-        parse_mask_options(nlohmann::json::parse(read_file(stamp.string())).at("mask_options")));
+        parse_mask_options(nlohmann::json::parse(read_file_bytes(stamp.string())).at("mask_options")));
   }
   const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{}, masks,
                         model_card(a, common, config, data, outcome)};
