@@ -51,6 +51,7 @@ endforeach()
 
 add_subdirectory(model)
 add_subdirectory(sim_client)
+add_subdirectory(server)
 
 if(SLV_TESTS)
   enable_testing()

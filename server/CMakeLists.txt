@@ -1,0 +1,7 @@
+# slv_server: the inference server's parts below HTTP (the engine: model calls and the
+# conversions around them).
+add_library(slv_server
+  engine.cpp
+)
+target_include_directories(slv_server PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(slv_server PUBLIC slv_perception)

@@ -1,0 +1,102 @@
+// The model behind the server: one loaded bundle and the conversions between what clients send
+// (camera images of any size, joints in radians and metres, instructions as text) and what the
+// model takes (normalised tensors, masks from the mask predictor, token ids). The HTTP layer only
+// parses and formats; every model call goes through here, on the inference queue's one thread.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bundle/bundle.h"
+#include "perception/mask_predictor.h"
+#include "slv/error_regression.h"
+
+namespace slv::server {
+
+// Masks a client sends instead of the predicted ones: one value per pixel of the model's image
+// (non-zero = shown), for encoders (i-b) and (i-c).
+struct ClientMasks {
+  std::vector<uint8_t> b, c;
+};
+
+// What a session carries between steps: its SLV and the LSTM's state.
+struct EpisodeState {
+  std::vector<float> slv;
+  std::vector<std::vector<float>> lstm_h, lstm_c;  // per layer
+  int steps = 0;                                   // steps taken so far
+};
+
+struct Point {
+  double x = 0, y = 0;  // pixels of the model's image, (0, 0) the top-left corner
+};
+
+struct RegressRequest {
+  std::string instruction;
+  Image image;
+  std::vector<double> joints;  // the robot's units (rad, m)
+  std::optional<ClientMasks> masks;
+  ErOptions er;
+};
+
+struct RegressResult {
+  EpisodeState state;
+  std::vector<float> losses, point_losses, language_losses;  // per iteration, then after the last
+  std::vector<Point> encoded_points;                         // p_enc(0), 6 points
+  std::string decoded_instruction;
+  MaskRule mask_rule = MaskRule::NoRegion;  // of the predictor; client masks leave it unset
+  bool client_masks = false;
+  double masks_ms = 0, encode_ms = 0, regress_ms = 0, decode_ms = 0;
+};
+
+struct StepRequest {
+  Image image;
+  std::vector<double> joints;
+  std::optional<ClientMasks> masks;
+  std::string instruction;  // for the mask predictor; the session's own
+};
+
+struct StepResult {
+  std::vector<double> joint_targets;  // the robot's units
+  std::vector<Point> predicted_points, encoded_points;
+  int step = 0;  // the index of this step in the episode (0 = the first)
+  double ms = 0;
+};
+
+// A request the model cannot serve as it stands (wrong joint count, mask size, ...): the message
+// is for the client.
+class InvalidRequest : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+class Engine {
+ public:
+  // Takes the bundle; throws BundleError if its mask-predictor settings are malformed.
+  explicit Engine(LoadedBundle bundle);
+
+  RegressResult regress(const RegressRequest& request);
+  StepResult step(EpisodeState& state, const StepRequest& request);
+
+  const BundleInfo& info() const { return bundle_.info; }
+  int image_size() const { return int(bundle_.info.config.satrrnn.image_size); }
+  int joints() const { return int(bundle_.info.config.satrrnn.joints); }
+  int slv_dim() const { return int(bundle_.info.config.slv.dim); }
+  const MaskOptions& mask_options() const { return masks_; }
+
+ private:
+  // The normalised model inputs of one frame.
+  struct Frame {
+    Tensor image, mask_b, mask_c, joints;
+    MaskRule rule = MaskRule::NoRegion;
+    double masks_ms = 0;
+  };
+  Frame frame(const Image& image, const std::string& instruction,
+              const std::optional<ClientMasks>& masks, const std::vector<double>& joints) const;
+  std::vector<Point> to_pixels(const Tensor& points) const;
+
+  LoadedBundle bundle_;
+  MaskOptions masks_;
+};
+
+}  // namespace slv::server
