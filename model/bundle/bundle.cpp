@@ -141,7 +141,7 @@ LoadedBundle load_bundle(const std::string& dir) {
   }
   check_tokenizer(tokenizer, config.info.config);
   config.info.card = read_file(dir, kCardFile);
-  return {std::move(config.info), std::move(model), std::move(tokenizer)};
+  return {std::move(config.info), std::move(model), std::move(tokenizer), sha};
 }
 
 }  // namespace slv

@@ -71,6 +71,7 @@ struct LoadedBundle {
   BundleInfo info;
   std::unique_ptr<JointModel> model;
   Tokenizer tokenizer;
+  std::string weights_sha256;  // of model.safetensors: names this model's version
 };
 LoadedBundle load_bundle(const std::string& dir);
 

@@ -81,7 +81,7 @@ void Sha256::update(const uint8_t* data, size_t size) {
   }
 }
 
-std::string Sha256::hex_digest() {
+std::array<uint8_t, 32> Sha256::digest() {
   // §5.1.1: a 1 bit, zeros up to 56 bytes mod 64, then the bit length as a big-endian 64-bit word.
   const uint64_t bits = length_ * 8;
   const uint8_t one = 0x80, zero = 0;
@@ -90,13 +90,47 @@ std::string Sha256::hex_digest() {
   uint8_t tail[8];
   for (int i = 0; i < 8; ++i) tail[i] = uint8_t(bits >> (56 - 8 * i));
   update(tail, 8);
+  std::array<uint8_t, 32> out;
+  for (size_t w = 0; w < 8; ++w)
+    for (size_t b = 0; b < 4; ++b) out[4 * w + b] = uint8_t(state_[w] >> (24 - 8 * b));
+  return out;
+}
 
+std::string Sha256::hex_digest() {
   static constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
-  for (uint32_t word : state_) {
-    for (int shift = 28; shift >= 0; shift -= 4) hex += kHex[(word >> shift) & 0xf];
+  for (uint8_t byte : digest()) {
+    hex += kHex[byte >> 4];
+    hex += kHex[byte & 0xf];
   }
   return hex;
+}
+
+std::array<uint8_t, 32> hmac_sha256(const uint8_t* key, size_t key_size, const uint8_t* data,
+                                    size_t size) {
+  // RFC 2104: a key longer than the block is hashed first; then H(K ^ opad || H(K ^ ipad || m)).
+  std::array<uint8_t, 64> block{};
+  if (key_size > block.size()) {
+    Sha256 sha;
+    sha.update(key, key_size);
+    const std::array<uint8_t, 32> hashed = sha.digest();
+    std::copy(hashed.begin(), hashed.end(), block.begin());
+  } else {
+    std::copy(key, key + key_size, block.begin());
+  }
+  std::array<uint8_t, 64> inner_key, outer_key;
+  for (size_t i = 0; i < block.size(); ++i) {
+    inner_key[i] = uint8_t(block[i] ^ 0x36);
+    outer_key[i] = uint8_t(block[i] ^ 0x5c);
+  }
+  Sha256 inner;
+  inner.update(inner_key.data(), inner_key.size());
+  inner.update(data, size);
+  const std::array<uint8_t, 32> inner_digest = inner.digest();
+  Sha256 outer;
+  outer.update(outer_key.data(), outer_key.size());
+  outer.update(inner_digest.data(), inner_digest.size());
+  return outer.digest();
 }
 
 std::string sha256_hex(const uint8_t* data, size_t size) {

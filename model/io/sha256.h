@@ -15,6 +15,7 @@ class Sha256 {
   Sha256();
   void update(const uint8_t* data, size_t size);
   // Pads and finishes the message; the object is spent afterwards.
+  std::array<uint8_t, 32> digest();
   std::string hex_digest();
 
  private:
@@ -28,5 +29,9 @@ class Sha256 {
 
 // The digest of a whole buffer as 64 lowercase hex digits.
 std::string sha256_hex(const uint8_t* data, size_t size);
+
+// HMAC-SHA-256 (RFC 2104): authenticates `data` under `key`.
+std::array<uint8_t, 32> hmac_sha256(const uint8_t* key, size_t key_size, const uint8_t* data,
+                                    size_t size);
 
 }  // namespace slv

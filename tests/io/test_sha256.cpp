@@ -49,5 +49,25 @@ TEST(Sha256, PaddingBoundaries) {
             "ffe054fe7ae0cb6dc65c3af9b61d5209f439851db43d0ba5997337df154668eb");
 }
 
+// RFC 4231 test cases 1, 2 and 6 (a key longer than the block is hashed first).
+TEST(HmacSha256, Rfc4231Vectors) {
+  const auto hex = [](const std::array<uint8_t, 32>& d) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string s;
+    for (uint8_t b : d) s += {kHex[b >> 4], kHex[b & 0xf]};
+    return s;
+  };
+  const auto mac = [&](const std::string& key, const std::string& data) {
+    return hex(hmac_sha256(reinterpret_cast<const uint8_t*>(key.data()), key.size(),
+                           reinterpret_cast<const uint8_t*>(data.data()), data.size()));
+  };
+  EXPECT_EQ(mac(std::string(20, '\x0b'), "Hi There"),
+            "b0344c61d8db38535ca8afceaf0bf12b881dc200c9833da726e9376c2e32cff7");
+  EXPECT_EQ(mac("Jefe", "what do ya want for nothing?"),
+            "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843");
+  EXPECT_EQ(mac(std::string(131, '\xaa'), "Test Using Larger Than Block-Size Key - Hash Key First"),
+            "60e431591ee0b67f0d8a26aacbf5b77f8e0bc6213728c5140546040f0ee37f54");
+}
+
 }  // namespace
 }  // namespace slv

@@ -38,7 +38,8 @@ LoadedBundle small_bundle(uint64_t seed = 1) {
       corpus.push_back(std::string(verb) + " the " + colour + " cube");
   Rng rng(seed);
   auto model = std::make_unique<JointModel>(info.config, rng);
-  return LoadedBundle{info, std::move(model), Tokenizer::train(corpus, 300, {"<|endoftext|>"})};
+  return LoadedBundle{info, std::move(model), Tokenizer::train(corpus, 300, {"<|endoftext|>"}),
+                      std::string(64, '0')};
 }
 
 // A table with a red and a blue square, at any size.
