@@ -3,6 +3,7 @@
 add_library(slv_server
   base64.cpp
   engine.cpp
+  requests.cpp
   state_blob.cpp
 )
 target_include_directories(slv_server PUBLIC ${CMAKE_SOURCE_DIR})

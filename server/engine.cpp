@@ -98,6 +98,7 @@ RegressResult Engine::regress(const RegressRequest& r) {
   const ErResult er = error_regression(*bundle_.model, input, r.er);
 
   RegressResult out;
+  out.state.instruction = r.instruction;
   out.state.slv = values(er.slv);
   for (const ops::LstmState& layer : bundle_.model->satrrnn().initial_state(1)) {
     out.state.lstm_h.push_back(values(layer.h.value()));
@@ -117,7 +118,7 @@ RegressResult Engine::regress(const RegressRequest& r) {
 
 StepResult Engine::step(EpisodeState& state, const StepRequest& r) {
   const auto start = Clock::now();
-  const Frame f = frame(r.image, r.instruction, r.masks, r.joints);
+  const Frame f = frame(r.image, state.instruction, r.masks, r.joints);
   std::vector<ops::LstmState> lstm = bundle_.model->satrrnn().initial_state(1);
   if (state.slv.size() != size_t(slv_dim()) || state.lstm_h.size() != lstm.size() ||
       state.lstm_c.size() != lstm.size())

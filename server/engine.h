@@ -20,8 +20,10 @@ struct ClientMasks {
   std::vector<uint8_t> b, c;
 };
 
-// What a session carries between steps: its SLV and the LSTM's state.
+// What a session carries between steps: its instruction (for the mask predictor), SLV and the
+// LSTM's state.
 struct EpisodeState {
+  std::string instruction;
   std::vector<float> slv;
   std::vector<std::vector<float>> lstm_h, lstm_c;  // per layer
   int steps = 0;                                   // steps taken so far
@@ -53,7 +55,6 @@ struct StepRequest {
   Image image;
   std::vector<double> joints;
   std::optional<ClientMasks> masks;
-  std::string instruction;  // for the mask predictor; the session's own
 };
 
 struct StepResult {

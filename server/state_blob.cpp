@@ -63,6 +63,8 @@ std::string StateCodec::encode(const EpisodeState& s) const {
   put(payload, kVersion, 2);
   payload += model_;
   put(payload, uint32_t(s.steps), 4);
+  put(payload, uint32_t(s.instruction.size()), 2);
+  payload += s.instruction.substr(0, 0xffff);
   put_floats(payload, s.slv, 2);
   put(payload, uint32_t(s.lstm_h.size()), 2);
   for (size_t l = 0; l < s.lstm_h.size(); ++l) {
@@ -100,6 +102,10 @@ EpisodeState StateCodec::decode(const std::string& blob) const {
   r.at += 32;
   EpisodeState s;
   s.steps = int(r.get(4));
+  const uint32_t length = r.get(2);
+  if (payload.size() - r.at < length) throw StateError("state: the blob is truncated", false);
+  s.instruction = payload.substr(r.at, length);
+  r.at += length;
   s.slv = r.floats(2);
   const uint32_t layers = r.get(2);
   for (uint32_t l = 0; l < layers; ++l) {

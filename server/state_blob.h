@@ -3,9 +3,9 @@
 // authenticated, so that any replica with the same model and key can serve the next step.
 //
 // Layout before base64: "SLVS", format version (u16), the model's weights SHA-256 (32 bytes),
-// steps (u32), the SLV (u16 count + f32 values), the LSTM layers (u16 count, then per layer
-// u32 count + f32 values of h, likewise c), then HMAC-SHA-256 of all of it under the server's
-// state key. Little-endian throughout.
+// steps (u32), the instruction (u16 length + UTF-8 bytes), the SLV (u16 count + f32 values), the
+// LSTM layers (u16 count, then per layer u32 count + f32 values of h, likewise c), then
+// HMAC-SHA-256 of all of it under the server's state key. Little-endian throughout.
 #pragma once
 
 #include <stdexcept>

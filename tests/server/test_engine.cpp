@@ -91,8 +91,7 @@ TEST(Engine, StepsThroughTheStateGiveTheSameTargetsAsOneUninterruptedRun) {
   std::vector<std::vector<double>> targets;
   std::vector<double> joints = {0.1, -0.2, 0.3, 0.02};
   for (int t = 0; t < 3; ++t) {
-    const StepResult s =
-        engine.step(state, {scene(64, 64), joints, std::nullopt, "Lift the red cube"});
+    const StepResult s = engine.step(state, {scene(64, 64), joints, std::nullopt});
     EXPECT_EQ(s.step, t);
     EXPECT_EQ(s.predicted_points.size(), 6u);
     targets.push_back(s.joint_targets);
@@ -156,7 +155,7 @@ TEST(Engine, RefusesRequestsThatDoNotFitTheModel) {
   wrong.slv = {0, 0};
   EXPECT_THAT(
       [&] {
-        engine.step(wrong, {scene(16, 16), {0, 0, 0, 0}, std::nullopt, "Lift the red cube"});
+        engine.step(wrong, {scene(16, 16), {0, 0, 0, 0}, std::nullopt});
       },
       testing::ThrowsMessage<InvalidRequest>(HasSubstr("does not fit this model")));
 }

@@ -58,6 +58,7 @@ const std::string kModel(64, 'a'), kOtherModel(64, 'b');
 
 EpisodeState sample_state() {
   EpisodeState s;
+  s.instruction = "Stack the crimson cube on the navy one";
   s.slv = {0.5f, -1.25f, 3e-8f, 0.0f, -0.0f};
   s.lstm_h = {{1, 2, 3}, {4, 5, 6}};
   s.lstm_c = {{-1, -2, -3}, {0.1f, 0.2f, 0.3f}};
@@ -70,6 +71,7 @@ TEST(StateBlob, RoundTripKeepsEveryBit) {
   const EpisodeState back = codec.decode(codec.encode(sample_state()));
   const EpisodeState s = sample_state();
   EXPECT_EQ(back.steps, 17);
+  EXPECT_EQ(back.instruction, s.instruction);
   ASSERT_EQ(back.slv.size(), 5u);
   for (size_t i = 0; i < 5; ++i) EXPECT_EQ(std::memcmp(&back.slv[i], &s.slv[i], 4), 0) << i;
   EXPECT_EQ(back.lstm_h, s.lstm_h);
