@@ -3,7 +3,9 @@
 add_library(slv_server
   base64.cpp
   engine.cpp
+  inference_queue.cpp
   requests.cpp
+  sessions.cpp
   state_blob.cpp
 )
 target_include_directories(slv_server PUBLIC ${CMAKE_SOURCE_DIR})

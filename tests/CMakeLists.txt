@@ -49,7 +49,7 @@ target_link_libraries(test_learning PRIVATE slv_model GTest::gtest GTest::gmock)
 gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS learning)
 slv_add_test(test_bundle bundle/test_bundle.cpp)
 slv_add_test(test_server server/test_engine.cpp server/test_state_blob.cpp
-             server/test_requests.cpp)
+             server/test_requests.cpp server/test_queue_sessions.cpp)
 target_link_libraries(test_server PRIVATE slv_server)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
              perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp
