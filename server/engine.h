@@ -84,6 +84,8 @@ class Engine {
   int joints() const { return int(bundle_.info.config.satrrnn.joints); }
   int slv_dim() const { return int(bundle_.info.config.slv.dim); }
   const MaskOptions& mask_options() const { return masks_; }
+  // The weights' SHA-256: what state blobs and metadata name as the model's version.
+  const std::string& model_version() const { return bundle_.weights_sha256; }
 
  private:
   // The normalised model inputs of one frame.

@@ -51,6 +51,11 @@ slv_add_test(test_bundle bundle/test_bundle.cpp)
 slv_add_test(test_server server/test_engine.cpp server/test_state_blob.cpp
              server/test_requests.cpp server/test_queue_sessions.cpp)
 target_link_libraries(test_server PRIVATE slv_server)
+# The real slv-server binary on an ephemeral port.
+slv_add_test(test_server_http server/test_http.cpp)
+target_link_libraries(test_server_http PRIVATE slv_server)
+target_compile_definitions(test_server_http PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>")
+add_dependencies(test_server_http slv-server)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
              perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp
              perception/test_prepare_dataset.cpp)
