@@ -49,6 +49,11 @@ foreach(part core imgproc imgcodecs)
   list(APPEND OpenCV_LIBS ${OpenCV_${part}_LIBRARY})
 endforeach()
 
+# cpp-httplib's compile flags must come from pkg-config: without -DCPPHTTPLIB_OPENSSL_SUPPORT its
+# Request has another layout than the one Debian's .so was built with.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+
 add_subdirectory(model)
 add_subdirectory(sim_client)
 add_subdirectory(server)

@@ -17,6 +17,7 @@ add_library(slv_model
   optim/radam.cpp
   io/safetensors.cpp
   io/sha256.cpp
+  io/base64.cpp
   io/files.cpp
   text/unicode.cpp
   text/pretokenize.cpp

@@ -1,10 +1,7 @@
 # slv_server: the inference server. Below HTTP: the engine (model calls and the conversions
 # around them), request parsing, state blobs, the inference queue, sessions, metrics and the
 # socket-free Service; above it the cpp-httplib adapter and the slv-server binary.
-# cpp-httplib's compile flags must come from pkg-config: without -DCPPHTTPLIB_OPENSSL_SUPPORT the
-# library's Request has another layout than the Debian .so was built with.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# PkgConfig::HTTPLIB comes from the top level, with the flags pkg-config gives.
 
 # The API description, compiled in for GET /openapi.yaml.
 file(READ ${CMAKE_SOURCE_DIR}/api/openapi.yaml SLV_OPENAPI_YAML)
@@ -12,7 +9,6 @@ configure_file(openapi.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/openapi.yaml)
 
 add_library(slv_server
-  base64.cpp
   engine.cpp
   http_server.cpp
   inference_queue.cpp

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <set>
 
-#include "server/base64.h"
+#include "io/base64.h"
 #include "text/unicode.h"
 
 namespace slv::server {

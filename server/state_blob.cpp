@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "io/sha256.h"
-#include "server/base64.h"
+#include "io/base64.h"
 
 namespace slv::server {
 namespace {

@@ -14,6 +14,7 @@ add_library(slv_sim
   contact_sheet.cpp
   demonstrator.cpp
   episode_spec.cpp
+  http_policy.cpp
   ik.cpp
   layout.cpp
   renderer.cpp
@@ -25,7 +26,7 @@ target_include_directories(slv_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${MUJOCO_I
 # OpenCV (contact sheets) comes with slv_perception.
 target_link_libraries(slv_sim
   PUBLIC slv_model slv_perception Eigen3::Eigen nlohmann_json::nlohmann_json ${MUJOCO_LIBRARY}
-  PRIVATE PkgConfig::EGL)
+  PRIVATE PkgConfig::EGL PkgConfig::HTTPLIB)
 target_compile_definitions(slv_sim PUBLIC SLV_SIM_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets")
 
 # The simulator's command line.

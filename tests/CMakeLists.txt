@@ -82,6 +82,11 @@ endfunction()
 slv_add_render_test(test_sim_renderer sim/test_renderer.cpp)
 slv_add_render_test(test_sim_collect sim/test_collect.cpp)
 slv_add_render_test(test_sim_mask_grounding sim/test_mask_grounding.cpp)
+slv_add_render_test(test_sim_http_policy sim/test_http_policy.cpp)
+target_include_directories(test_sim_http_policy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_sim_http_policy PRIVATE PkgConfig::HTTPLIB)
+target_compile_definitions(test_sim_http_policy PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>")
+add_dependencies(test_sim_http_policy slv-server)
 
 # Writes tests/perception/fixtures/ (not a test: its output is committed).
 add_executable(make_mask_fixtures sim/make_mask_fixtures.cpp)

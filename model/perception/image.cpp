@@ -105,6 +105,16 @@ Image read_image(const std::string& path, size_t max_pixels) {
   }
 }
 
+std::vector<uint8_t> encode_png(const Image& image) {
+  check_image(image, "encode_png");
+  const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uint8_t> bytes;
+  if (!cv::imencode(".png", bgr, bytes)) throw std::runtime_error("encode_png: OpenCV failed");
+  return bytes;
+}
+
 void write_png(const Image& image, const std::string& path) {
   check_image(image, "write_png");
   std::string extension = path.size() >= 4 ? path.substr(path.size() - 4) : "";

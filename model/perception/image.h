@@ -29,6 +29,9 @@ class ImageError : public std::runtime_error {
 Image decode_image(const uint8_t* data, size_t size, size_t max_pixels = 4096 * 4096);
 Image read_image(const std::string& path, size_t max_pixels = 4096 * 4096);
 
+// PNG bytes of `image` (for sending it). Throws std::invalid_argument for a malformed image.
+std::vector<uint8_t> encode_png(const Image& image);
+
 // Writes `image` as a PNG file. Throws std::invalid_argument if the pixel buffer does not match
 // the size or `path` does not end in ".png", std::runtime_error if the file cannot be written.
 void write_png(const Image& image, const std::string& path);

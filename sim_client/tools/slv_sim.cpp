@@ -18,6 +18,7 @@
 #include "collect.h"
 #include "contact_sheet.h"
 #include "episode_spec.h"
+#include "http_policy.h"
 #include "layout.h"
 #include "renderer.h"
 #include "runner.h"
@@ -52,6 +53,7 @@ struct SpecArgs {
 struct RunArgs {
   std::string spec;
   std::string policy = "expert";
+  HttpPolicyOptions http;
   std::string out = "results";
   bool no_images = false;
   bool sheets = false;
@@ -108,14 +110,15 @@ void specs(const SpecArgs& a) {
   std::cout << "wrote " << out.size() << " episodes to " << a.out << "\n";
 }
 
-std::unique_ptr<Policy> make_policy(const std::string& name) {
-  if (name == "expert") return std::make_unique<ExpertPolicy>();
-  throw std::invalid_argument("unknown policy \"" + name + "\" (expert)");
+std::unique_ptr<Policy> make_policy(const RunArgs& a) {
+  if (a.policy == "expert") return std::make_unique<ExpertPolicy>();
+  if (a.policy == "http") return std::make_unique<HttpPolicy>(a.http);
+  throw std::invalid_argument("unknown policy \"" + a.policy + "\" (expert or http)");
 }
 
 void run(const RunArgs& a) {
   const std::vector<EpisodeSpec> episodes = load_episode_specs(a.spec);
-  std::unique_ptr<Policy> policy = make_policy(a.policy);
+  std::unique_ptr<Policy> policy = make_policy(a);
   fs::create_directories(a.out);
   Scene scene(scene_path);
   Renderer renderer(scene.model());
@@ -234,7 +237,17 @@ int run_cli(int argc, char** argv) {
   RunArgs run_args;
   CLI::App* u = app.add_subcommand("run", "run the episodes of a spec file");
   u->add_option("--spec", run_args.spec, "episode spec JSON")->required();
-  u->add_option("--policy", run_args.policy, "expert (the scripted demonstrator)");
+  u->add_option("--policy", run_args.policy,
+                "expert (the scripted demonstrator) or http (slv-server at --server)")
+      ->check(CLI::IsMember({"expert", "http"}));
+  u->add_option("--server", run_args.http.server, "slv-server's URL, for --policy http")
+      ->envname("SLV_SERVER");
+  u->add_flag("--stateless", run_args.http.stateless,
+              "use /v1/regress and /v1/step (the client carries the state) instead of a session");
+  u->add_option("--api-key", run_args.http.api_key)->envname("SLV_API_KEY");
+  u->add_option("--er-iterations", run_args.http.er_iterations,
+                "error regression iterations (default: the model's)")
+      ->check(CLI::Range(0, 100));
   u->add_option("--out", run_args.out, "folder for one JSON result per episode");
   u->add_flag("--no-images", run_args.no_images,
               "do not render the camera (for the expert, which does not look)");

@@ -36,6 +36,13 @@ TEST(Image, PngRoundTripKeepsEveryPixel) {
   EXPECT_EQ(read.rgb, image.rgb);
 }
 
+TEST(Image, EncodedPngDecodesToTheSamePixels) {
+  const Image image = gradient(7, 5);
+  const std::vector<uint8_t> png = encode_png(image);
+  EXPECT_EQ(decode_image(png.data(), png.size()).rgb, image.rgb);
+  EXPECT_THROW(encode_png(Image{2, 2, {}}), std::invalid_argument);
+}
+
 TEST(Image, DecodesJpegToTheRightSize) {
   Image flat{16, 8, std::vector<uint8_t>(16 * 8 * 3)};
   for (size_t i = 0; i < flat.rgb.size(); i += 3) flat.rgb[i] = 200, flat.rgb[i + 2] = 40;

@@ -4,6 +4,8 @@
 // answers afterwards; SIGTERM drains: readiness falls, new sessions are refused, the request in
 // flight is answered, and the process exits 0.
 #include "small_bundle.h"
+// After every Eigen header: httplib.h pulls in <resolv.h>, whose `_res` macro breaks them.
+#include "server_process.h"
 // clang-format off
 #include <httplib.h>
 // clang-format on
@@ -24,10 +26,8 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
-#include "server/base64.h"
+#include "io/base64.h"
 #include "server/state_blob.h"
-
-extern char** environ;
 
 namespace slv::server {
 namespace {
@@ -59,69 +59,6 @@ json session_body(int iterations = 3) {
 json step_body() {
   return {{"image", b64(png(64, 48))}, {"joints", {0.1, -0.2, 0.3, 0.02}}};
 }
-
-// The server binary as a child process, stderr (its JSON log) to a file.
-class ServerProcess {
- public:
-  ServerProcess(const std::string& bundle, const std::string& log, double drain_seconds = 0.5)
-      : log_(log) {
-    std::vector<std::string> args = {SLV_SERVER_EXE, "--model", bundle, "--port", "0",
-                                     "--state-key", "test-key", "--threads", "1",
-                                     "--drain-seconds", std::to_string(drain_seconds)};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
-    posix_spawn_file_actions_destroy(&actions);
-    // The log's first line names the port.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (port_ == 0 && std::chrono::steady_clock::now() < deadline) {
-      std::ifstream in(log);
-      for (std::string line; std::getline(in, line);) {
-        const json j = json::parse(line, nullptr, false);
-        if (j.is_object() && j.value("message", "") == "listening") port_ = j["port"];
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    EXPECT_GT(port_, 0) << "the server did not start";
-  }
-  ~ServerProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  int port() const { return port_; }
-  // SIGTERM, then the exit status.
-  int terminate_and_wait() {
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  std::string log() const {
-    std::ifstream in(log_);
-    return {std::istreambuf_iterator<char>(in), {}};
-  }
-  bool wait_ready() const {
-    httplib::Client c("127.0.0.1", port_);
-    for (int i = 0; i < 300; ++i) {
-      if (auto r = c.Get("/v2/health/ready"); r && r->status == 200) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
-  }
-
- private:
-  std::string log_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-};
 
 // Bytes over a fresh TCP connection, and the reply up to the first `limit` bytes.
 std::string raw_exchange(int port, const std::string& request) {

@@ -5,7 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "server/base64.h"
+#include "io/base64.h"
 #include "server/requests.h"
 
 namespace slv::server {

@@ -3,7 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "server/base64.h"
+#include "io/base64.h"
 #include "server/state_blob.h"
 
 namespace slv::server {

@@ -1,6 +1,6 @@
-#include "server/base64.h"
+#include "io/base64.h"
 
-namespace slv::server {
+namespace slv {
 namespace {
 
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -68,4 +68,4 @@ std::vector<uint8_t> base64_decode(std::string_view text, size_t max_bytes) {
   return out;
 }
 
-}  // namespace slv::server
+}  // namespace slv

@@ -1,4 +1,5 @@
-// Base64 (RFC 4648, the standard alphabet) for images and state blobs inside JSON.
+// Base64 (RFC 4648, the standard alphabet) for images and state blobs inside JSON, on both sides
+// of the API.
 #pragma once
 
 #include <cstdint>
@@ -7,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-namespace slv::server {
+namespace slv {
 
 class Base64Error : public std::invalid_argument {
  public:
@@ -22,4 +23,4 @@ std::string base64_encode(const uint8_t* data, size_t size);
 // position.
 std::vector<uint8_t> base64_decode(std::string_view text, size_t max_bytes = SIZE_MAX);
 
-}  // namespace slv::server
+}  // namespace slv

@@ -1,0 +1,119 @@
+// First: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
+#include "http_policy.h"
+// clang-format off
+#include <httplib.h>
+// clang-format on
+
+#include <algorithm>
+#include <chrono>
+
+#include "io/base64.h"
+
+namespace slv::sim {
+namespace {
+
+using json = nlohmann::json;
+
+std::string png_base64(const Image& image) {
+  const std::vector<uint8_t> png = encode_png(image);
+  return base64_encode(png.data(), png.size());
+}
+
+json joints_json(const Joints& j) {
+  return json(std::vector<double>(j.begin(), j.end()));
+}
+
+}  // namespace
+
+HttpPolicy::HttpPolicy(HttpPolicyOptions options)
+    : options_(std::move(options)), client_(std::make_unique<httplib::Client>(options_.server)) {
+  if (!client_->is_valid()) throw HttpPolicyError("not a server URL: " + options_.server);
+  client_->set_keep_alive(true);
+  client_->set_tcp_nodelay(true);  // else Nagle adds tens of milliseconds to every step
+  client_->set_connection_timeout(options_.timeout_seconds, 0);
+  client_->set_read_timeout(options_.timeout_seconds, 0);
+  client_->set_write_timeout(options_.timeout_seconds, 0);
+  if (!options_.api_key.empty())
+    client_->set_default_headers({{"Authorization", "Bearer " + options_.api_key}});
+}
+
+HttpPolicy::~HttpPolicy() {
+  try {
+    end_session();
+  } catch (...) {  // the server may be gone; the session then expires there
+  }
+}
+
+json HttpPolicy::post(const std::string& path, const json& body, bool retry) {
+  const std::string text = body.dump();
+  for (int attempt = 0;; ++attempt) {
+    const httplib::Result r = client_->Post(path.c_str(), text, "application/json");
+    if (r) {
+      const json answer = json::parse(r->body, nullptr, false);
+      if (r->status >= 200 && r->status < 300 && answer.is_object()) return answer;
+      const json error =
+          answer.is_object() ? answer.value("error", json::object()) : json::object();
+      throw HttpPolicyError(path + ": " + std::to_string(r->status) + " " +
+                            error.value("code", std::string("?")) + ": " +
+                            error.value("message", r->body.substr(0, 200)));
+    }
+    if (!retry || attempt >= options_.retries)
+      throw HttpPolicyError(path + ": " + httplib::to_string(r.error()) + " (" + options_.server +
+                            ")");
+    ++retried_;
+  }
+}
+
+void HttpPolicy::end_session() {
+  if (session_.empty()) return;
+  client_->Delete(("/v1/sessions/" + session_).c_str());
+  session_.clear();
+}
+
+void HttpPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
+  end_session();
+  state_.clear();
+  step_ms_.clear();
+  json body = {{"instruction", spec.instruction},
+               {"image", png_base64(*first.image)},
+               {"joints", joints_json(first.joints)}};
+  if (options_.er_iterations >= 0) body["er"] = {{"iterations", options_.er_iterations}};
+  regression_ = post(options_.stateless ? "/v1/regress" : "/v1/sessions", body, options_.stateless);
+  if (options_.stateless) {
+    state_ = regression_.at("state");
+    regression_.erase("state");
+  } else {
+    session_ = regression_.at("session_id");
+  }
+}
+
+Joints HttpPolicy::act(const Observation& now) {
+  json body = {{"image", png_base64(*now.image)}, {"joints", joints_json(now.joints)}};
+  if (options_.stateless) body["state"] = state_;
+  const auto start = std::chrono::steady_clock::now();
+  const json answer = options_.stateless ? post("/v1/step", body, true)
+                                         : post("/v1/sessions/" + session_ + "/step", body, false);
+  step_ms_.push_back(
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  if (options_.stateless) state_ = answer.at("state");
+  const json& targets = answer.at("joint_targets");
+  if (!targets.is_array() || targets.size() != size_t(kJoints))
+    throw HttpPolicyError("the server's model has " + std::to_string(targets.size()) +
+                          " joints, the simulator " + std::to_string(kJoints));
+  Joints out;
+  for (int j = 0; j < kJoints; ++j) out[size_t(j)] = targets[size_t(j)].get<double>();
+  return out;
+}
+
+json HttpPolicy::report() const {
+  json r = {{"regression", regression_}, {"stateless", options_.stateless}, {"retries", retried_}};
+  if (!step_ms_.empty()) {
+    std::vector<double> sorted = step_ms_;
+    std::sort(sorted.begin(), sorted.end());
+    r["step_round_trip_ms"] = {
+        {"median", sorted[sorted.size() / 2]}, {"max", sorted.back()}, {"steps", sorted.size()}};
+  }
+  return r;
+}
+
+}  // namespace slv::sim

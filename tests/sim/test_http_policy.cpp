@@ -1,0 +1,111 @@
+// The simulator's HTTP policy against the real slv-server with a random model of the default
+// architecture: an episode of each task runs end to end in the session form and in the stateless
+// form, the result carries the server's regression (SLV, loss per iteration, decoded instruction)
+// and the steps' round trips, and a server that is not there is a clear error.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "bundle/bundle.h"
+#include "http_policy.h"
+#include "runner.h"
+#include "text/paraphrase.h"
+// Last: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
+#include "server/server_process.h"
+
+namespace slv::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// The default SATrRNN (64x64 images, 7 arm joints + gripper) with a small RWKV, random weights.
+void write_bundle(const std::string& dir) {
+  BundleInfo info;
+  info.config.rwkv = RwkvConfig{2, 32, 400, 64};
+  info.normalisation.joint_min.assign(kJointLower.begin(), kJointLower.end());
+  info.normalisation.joint_max.assign(kJointUpper.begin(), kJointUpper.end());
+  info.er.iterations = 3;
+  std::vector<std::string> corpus;
+  for (const InstructionMeaning& m : all_meanings())
+    for (const Paraphrase& p : generate_paraphrases(m, ParaphraseSplit::Train))
+      corpus.push_back(p.text);
+  Rng rng(4);
+  JointModel model(info.config, rng);
+  save_bundle(dir, model, Tokenizer::train(corpus, 400, {"<|endoftext|>"}), info, DType::F32);
+}
+
+class HttpPolicyEpisodes : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = testing::TempDir() + "/slv_http_policy";
+    fs::remove_all(dir_);
+    write_bundle(dir_ + "/bundle");
+    server_ = std::make_unique<server::ServerProcess>(dir_ + "/bundle", dir_ + "/server.log");
+    ASSERT_TRUE(server_->wait_ready());
+  }
+  static void TearDownTestSuite() {
+    server_.reset();
+    fs::remove_all(dir_);
+  }
+  static EpisodeSpec spec(Task task) {
+    EpisodeSpec s;
+    s.goal = {task, CubeColour::Red, task == Task::Stack ? CubeColour::Blue : CubeColour::Red};
+    s.layout = layout_at_slots(held_out_arrangements()[7]);
+    s.instruction = canonical_instruction(s.goal);
+    s.step_limit = 4;
+    s.id = task_name(task);
+    return s;
+  }
+
+  static inline std::string dir_;
+  static inline std::unique_ptr<server::ServerProcess> server_;
+};
+
+TEST_F(HttpPolicyEpisodes, AnEpisodeOfEachTaskRunsInBothForms) {
+  Scene scene;
+  Renderer renderer(scene.model());
+  for (bool stateless : {false, true}) {
+    HttpPolicyOptions options;
+    options.server = "http://127.0.0.1:" + std::to_string(server_->port());
+    options.stateless = stateless;
+    HttpPolicy policy(options);
+    for (Task task : {Task::Lift, Task::Roll, Task::Stack}) {
+      const EpisodeResult r = run_episode(scene, renderer, policy, spec(task));
+      EXPECT_EQ(r.steps, 4) << task_name(task);
+      const json report = result_json(r)["policy"];
+      EXPECT_EQ(report["regression"]["slv"].size(), 5u);
+      EXPECT_EQ(report["regression"]["er"]["loss"].size(), 4u);
+      EXPECT_TRUE(report["regression"]["decoded_instruction"].is_string());
+      EXPECT_EQ(report["regression"]["masks"]["rule"],
+                task == Task::Stack ? "named colours" : "single region");
+      EXPECT_EQ(report["step_round_trip_ms"]["steps"], 4);
+      EXPECT_EQ(report["stateless"], stateless);
+      EXPECT_EQ(report["retries"], 0);
+    }
+  }
+}
+
+TEST(HttpPolicy, AServerThatIsNotThereIsAClearError) {
+  HttpPolicyOptions options;
+  options.server = "http://127.0.0.1:1";
+  options.timeout_seconds = 1;
+  HttpPolicy policy(options);
+  Scene scene;
+  Renderer renderer(scene.model());
+  EpisodeSpec s;
+  s.goal = {Task::Lift, CubeColour::Red, CubeColour::Red};
+  s.layout = layout_at_slots(held_out_arrangements()[0]);
+  s.instruction = "Lift the red cube";
+  s.step_limit = 2;
+  try {
+    run_episode(scene, renderer, policy, s);
+    FAIL() << "no error";
+  } catch (const HttpPolicyError& e) {
+    EXPECT_NE(std::string(e.what()).find("/v1/sessions"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1:1"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace slv::sim
