@@ -84,7 +84,8 @@ std::string raw_exchange(int port, const std::string& request) {
 class Http : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(testing::TempDir() + "/slv_http_test");
+    // CTest runs each test as a process of its own, in parallel: each needs its own folder.
+    dir_ = new std::string(testing::TempDir() + "/slv_http_test_" + std::to_string(getpid()));
     fs::remove_all(*dir_);
     LoadedBundle b = small_bundle();
     save_bundle(*dir_ + "/bundle", *b.model, b.tokenizer, b.info, DType::F32);
@@ -97,7 +98,13 @@ class Http : public testing::Test {
     delete dir_;
   }
   httplib::Client client() const { return httplib::Client("127.0.0.1", server_->port()); }
-  static json body(const httplib::Result& r) { return json::parse(r->body); }
+  static json body(const httplib::Result& r) {
+    if (!r) {
+      ADD_FAILURE() << "no answer: " << httplib::to_string(r.error());
+      return json::object();
+    }
+    return json::parse(r->body, nullptr, false);
+  }
 
   static std::string* dir_;
   static ServerProcess* server_;
@@ -242,7 +249,7 @@ TEST_F(Http, TheHttpLayerRefusesWhatItMustNotReadAndKeepsAnswering) {
 }
 
 TEST(HttpDrain, SigtermKeepsStepsGoingRefusesNewSessionsAnswersTheRequestInFlightAndExits) {
-  const std::string dir = testing::TempDir() + "/slv_http_drain";
+  const std::string dir = testing::TempDir() + "/slv_http_drain_" + std::to_string(getpid());
   fs::remove_all(dir);
   LoadedBundle b = small_bundle();
   save_bundle(dir + "/bundle", *b.model, b.tokenizer, b.info, DType::F32);

@@ -2,6 +2,7 @@
 // arrangements between the dataset and case 1 of the evaluation, colours and
 // slots covered), and a small recording read back and recorded again.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <set>
@@ -68,7 +69,8 @@ class Collect : public testing::Test {
   static void SetUpTestSuite() {
     options_.lift = options_.roll = options_.stack = 1;
     options_.seed = 3;
-    dir_ = testing::TempDir() + "/slv_collect_test";
+    // CTest runs each test as a process of its own, in parallel: each needs its own folder.
+    dir_ = testing::TempDir() + "/slv_collect_test_" + std::to_string(getpid());
     fs::remove_all(dir_);
     report_ = collect_demonstrations(default_scene_path(), dir_, options_);
   }

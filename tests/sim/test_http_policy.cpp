@@ -3,6 +3,7 @@
 // form, the result carries the server's regression (SLV, loss per iteration, decoded instruction)
 // and the steps' round trips, and a server that is not there is a clear error.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -38,7 +39,8 @@ void write_bundle(const std::string& dir) {
 class HttpPolicyEpisodes : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = testing::TempDir() + "/slv_http_policy";
+    // CTest runs each test as a process of its own, in parallel: each needs its own folder.
+    dir_ = testing::TempDir() + "/slv_http_policy_" + std::to_string(getpid());
     fs::remove_all(dir_);
     write_bundle(dir_ + "/bundle");
     server_ = std::make_unique<server::ServerProcess>(dir_ + "/bundle", dir_ + "/server.log");
