@@ -74,10 +74,8 @@ Engine::Frame Engine::frame(const Image& image, const std::string& instruction,
   f.masks_ms = ms_since(start);
   f.image = m.image, f.mask_b = m.masked_b, f.mask_c = m.masked_c;
   f.joints = Tensor(Shape{Index(joints.size())});
-  for (size_t j = 0; j < joints.size(); ++j) {
-    const double lo = n.joint_min[j], hi = n.joint_max[j];
-    f.joints.data[Index(j)] = float(n.low + (n.high - n.low) * (joints[j] - lo) / (hi - lo));
-  }
+  for (size_t j = 0; j < joints.size(); ++j)
+    f.joints.data[Index(j)] = float(n.normalise_joint(j, joints[j]));
   return f;
 }
 
@@ -135,11 +133,8 @@ StepResult Engine::step(EpisodeState& state, const StepRequest& r) {
 
   StepResult result;
   const Normalisation& n = bundle_.info.normalisation;
-  for (Index j = 0; j < out.joints.value().numel(); ++j) {
-    const double lo = n.joint_min[size_t(j)], hi = n.joint_max[size_t(j)];
-    result.joint_targets.push_back(lo + (out.joints.value().data[j] - n.low) * (hi - lo) /
-                                            (n.high - n.low));
-  }
+  for (Index j = 0; j < out.joints.value().numel(); ++j)
+    result.joint_targets.push_back(n.denormalise_joint(size_t(j), out.joints.value().data[j]));
   for (double v : result.joint_targets)
     if (!std::isfinite(v))
       throw std::runtime_error("the model produced a joint target that is not finite");

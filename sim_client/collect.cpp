@@ -24,14 +24,6 @@ Tensor joints_tensor(const std::vector<Joints>& joints) {
   return t;
 }
 
-Tensor images_tensor(const std::vector<Image>& frames, int size) {
-  Tensor t(Shape{Index(frames.size()), size, size, 3});
-  const Index per_frame = Index(size) * size * 3;
-  for (size_t i = 0; i < frames.size(); ++i)
-    for (Index p = 0; p < per_frame; ++p) t.data[Index(i) * per_frame + p] = frames[i].rgb[p];
-  return t;
-}
-
 }  // namespace
 
 std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& o) {
@@ -107,7 +99,7 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
     d.instruction = spec.instruction;
     d.episode = episode_spec_json(spec);
     d.joints = joints_tensor(result.joints);
-    d.images = images_tensor(result.frames, o.image_size);
+    d.images = frames_tensor(result.frames);
     set.sequences.push_back(std::move(d));
     if (progress)
       progress(spec.id + ": " + std::to_string(result.steps) + " steps" +
@@ -116,8 +108,7 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
   set.source = {{"recorder", "slv-sim collect"},
                 {"seed", o.seed},
                 {"rest_steps", o.rest_steps},
-                {"scene_sha256", sha256_hex(reinterpret_cast<const uint8_t*>(scene_text.data()),
-                                            scene_text.size())}};
+                {"scene_sha256", sha256_hex(scene_text)}};
   report.content_sha256 = write_demonstrations(dir, set);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -40,6 +40,14 @@ class BundleError : public std::runtime_error {
 struct Normalisation {
   std::vector<float> joint_min, joint_max;  // one per joint (satrrnn.joints), min < max
   float low = 0.1f, high = 0.9f;
+
+  // Joint j from the robot's units to the model's range, and back.
+  double normalise_joint(size_t j, double value) const {
+    return low + (high - low) * (value - joint_min[j]) / (joint_max[j] - joint_min[j]);
+  }
+  double denormalise_joint(size_t j, double value) const {
+    return joint_min[j] + (value - low) * (joint_max[j] - joint_min[j]) / (high - low);
+  }
 };
 
 struct BundleInfo {

@@ -139,4 +139,8 @@ std::string sha256_hex(const uint8_t* data, size_t size) {
   return sha.hex_digest();
 }
 
+std::string sha256_hex(std::string_view bytes) {
+  return sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+}
+
 }  // namespace slv

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace slv {
 
@@ -29,6 +30,7 @@ class Sha256 {
 
 // The digest of a whole buffer as 64 lowercase hex digits.
 std::string sha256_hex(const uint8_t* data, size_t size);
+std::string sha256_hex(std::string_view bytes);
 
 // HMAC-SHA-256 (RFC 2104): authenticates `data` under `key`.
 std::array<uint8_t, 32> hmac_sha256(const uint8_t* key, size_t key_size, const uint8_t* data,

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
-#include <fstream>
-#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "io/files.h"
 
 namespace slv {
 namespace {
@@ -94,12 +94,14 @@ Image decode_image(const uint8_t* data, size_t size, size_t max_pixels) {
 }
 
 Image read_image(const std::string& path, size_t max_pixels) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ImageError(path + ": missing or unreadable");
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                   std::istreambuf_iterator<char>());
+  std::string bytes;
   try {
-    return decode_image(bytes.data(), bytes.size(), max_pixels);
+    bytes = read_file_bytes(path);
+  } catch (const std::runtime_error& e) {
+    throw ImageError(e.what());
+  }
+  try {
+    return decode_image(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), max_pixels);
   } catch (const ImageError& e) {
     throw ImageError(path + ": " + e.what());
   }
@@ -109,7 +111,7 @@ std::vector<uint8_t> encode_png(const Image& image) {
   check_image(image, "encode_png");
   const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
   cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);  // OpenCV stores colour pixels as B, G, R
   std::vector<uint8_t> bytes;
   if (!cv::imencode(".png", bgr, bytes)) throw std::runtime_error("encode_png: OpenCV failed");
   return bytes;
@@ -120,18 +122,9 @@ void write_png(const Image& image, const std::string& path) {
   std::string extension = path.size() >= 4 ? path.substr(path.size() - 4) : "";
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  // imwrite picks the format from the extension; anything else would not be a PNG.
   if (extension != ".png") throw std::invalid_argument("write_png: path must end in .png: " + path);
-  const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);  // OpenCV stores colour pixels as B, G, R
-  bool written = false;
-  try {
-    written = cv::imwrite(path, bgr);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("write_png: " + path + ": " + e.what());
-  }
-  if (!written) throw std::runtime_error("write_png: could not write " + path);
+  const std::vector<uint8_t> bytes = encode_png(image);
+  write_file_bytes(path, bytes.data(), bytes.size());
 }
 
 Image resize_image(const Image& image, int width, int height) {
@@ -144,6 +137,26 @@ Image resize_image(const Image& image, int width, int height) {
   Image resized{width, height, {}};
   resized.rgb.assign(out.data, out.data + out.total() * 3);
   return resized;
+}
+
+Tensor frames_tensor(const std::vector<Image>& frames) {
+  const int w = frames.empty() ? 0 : frames[0].width, h = frames.empty() ? 0 : frames[0].height;
+  Tensor t(Shape{Index(frames.size()), h, w, 3});
+  const size_t per_frame = size_t(3) * w * h;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (frames[i].width != w || frames[i].height != h || frames[i].rgb.size() != per_frame)
+      throw std::invalid_argument("frames_tensor: the frames differ in size");
+    for (size_t p = 0; p < per_frame; ++p) t.data[Index(i * per_frame + p)] = frames[i].rgb[p];
+  }
+  return t;
+}
+
+Image tensor_frame(const Tensor& frames, Index f) {
+  const Index h = frames.shape.at(1), w = frames.shape.at(2), per_frame = h * w * 3;
+  Image image{int(w), int(h), std::vector<uint8_t>(size_t(per_frame))};
+  for (Index p = 0; p < per_frame; ++p)
+    image.rgb[size_t(p)] = uint8_t(frames.data[f * per_frame + p]);
+  return image;
 }
 
 }  // namespace slv

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "autodiff/tensor.h"
+
 namespace slv {
 
 // Rows top first, pixels interleaved R, G, B (3 * width * height bytes).
@@ -39,5 +41,10 @@ void write_png(const Image& image, const std::string& path);
 // Area-averaged resize (nearest neighbour's aliasing would make cubes flicker); the same image when
 // the size already matches. Throws std::invalid_argument for a malformed image or size.
 Image resize_image(const Image& image, int width, int height);
+
+// Frames as stored in a demonstration: a [T, H, W, 3] tensor of values 0..255, rows top first.
+// frames_tensor throws std::invalid_argument for frames of different sizes.
+Tensor frames_tensor(const std::vector<Image>& frames);
+Image tensor_frame(const Tensor& frames, Index f);
 
 }  // namespace slv

@@ -65,23 +65,17 @@ std::vector<DatasetSequence> prepare_dataset(const DemonstrationSet& set, const 
     DatasetSequence s;
     for (Tensor* t : {&s.images, &s.masks_b, &s.masks_c}) *t = Tensor(Shape{frames, 3, size, size});
     s.joints = Tensor(Shape{frames, joints});
-    const Index in_pixels = d.images.shape[1] * d.images.shape[2] * 3, out_values = 3 * size * size;
+    const Index out_values = 3 * size * size;
     for (Index f = 0; f < frames; ++f) {
-      Image image{int(d.images.shape[2]), int(d.images.shape[1]),
-                  std::vector<uint8_t>(size_t(in_pixels))};
-      for (Index i = 0; i < in_pixels; ++i)
-        image.rgb[size_t(i)] = uint8_t(d.images.data[f * in_pixels + i]);
-      const MaskPrediction p = predict_masks(image, d.instruction, masks);
+      const MaskPrediction p = predict_masks(tensor_frame(d.images, f), d.instruction, masks);
       r.rules[p.rule] += 1;
       const ModelImages m = model_images(p, n);
       s.images.data.segment(f * out_values, out_values) = m.image.data;
       s.masks_b.data.segment(f * out_values, out_values) = m.masked_b.data;
       s.masks_c.data.segment(f * out_values, out_values) = m.masked_c.data;
-      for (Index j = 0; j < joints; ++j) {
-        const float lo = n.joint_min[size_t(j)], hi = n.joint_max[size_t(j)];
+      for (Index j = 0; j < joints; ++j)
         s.joints.data[f * joints + j] =
-            n.low + (n.high - n.low) * (d.joints.data[f * joints + j] - lo) / (hi - lo);
-      }
+            float(n.normalise_joint(size_t(j), d.joints.data[f * joints + j]));
     }
     for (const Paraphrase& p : generate_paraphrases(meaning, ParaphraseSplit::Train))
       s.instructions.push_back(p.text);

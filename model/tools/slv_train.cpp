@@ -79,7 +79,7 @@ struct InfoArgs {
 
 std::string file_sha256(const std::string& path) {
   const std::string bytes = read_file_bytes(path);
-  return sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  return sha256_hex(bytes);
 }
 
 // The non-empty lines of the files, without line ends.
@@ -221,8 +221,8 @@ void run_joint(const JointArgs& a, const Common& common) {
   nlohmann::json masks = nlohmann::json::object();
   const fs::path stamp = fs::path(a.data) / kPreparedStamp;
   if (fs::exists(stamp)) {
-    masks = mask_options_json(
-        parse_mask_options(nlohmann::json::parse(read_file_bytes(stamp.string())).at("mask_options")));
+    masks = mask_options_json(parse_mask_options(
+        nlohmann::json::parse(read_file_bytes(stamp.string())).at("mask_options")));
   }
   const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{}, masks,
                         model_card(a, common, config, data, outcome)};

@@ -54,8 +54,7 @@ std::vector<uint8_t> serialize_sequence(const DatasetSequence& s) {
 void read_tensors(const fs::path& file, const json& entry, DatasetSequence& s) {
   const std::string bytes = read_file_bytes(file);
   if (entry.contains("sha256")) {
-    const std::string sha =
-        sha256_hex(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+    const std::string sha = sha256_hex(bytes);
     if (sha != entry["sha256"]) {
       fail(file, "sha256 is " + sha + ", the manifest says " + entry["sha256"].get<std::string>());
     }

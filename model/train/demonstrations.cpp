@@ -23,10 +23,6 @@ constexpr int kMaxImageSize = 1024;
   throw std::runtime_error(where + ": " + problem);
 }
 
-std::string sha256_of(const std::string& text) {
-  return sha256_hex(reinterpret_cast<const uint8_t*>(text.data()), text.size());
-}
-
 json sequence_entry(const Demonstration& d) {
   return {{"file", d.file},
           {"sha256", d.sha256},
@@ -104,7 +100,7 @@ std::string write_demonstrations(const std::string& dir, DemonstrationSet& set) 
     d.sha256 = sha256_hex(bytes.data(), bytes.size());
     sequences.push_back(sequence_entry(d));
   }
-  set.content_sha256 = sha256_of(sequences.dump());
+  set.content_sha256 = sha256_hex(sequences.dump());
   const json manifest = {
       {"format", kFormat},
       {"version", kVersion},
@@ -161,7 +157,7 @@ DemonstrationSet parse_demonstration_manifest(const std::string& json_text) {
   const json sequences = m.value("sequences", json());
   if (!sequences.is_array() || sequences.empty())
     fail("manifest.sequences", "must be a non-empty array");
-  if (sha256_of(sequences.dump()) != set.content_sha256)
+  if (sha256_hex(sequences.dump()) != set.content_sha256)
     fail("manifest.content_sha256", "does not match the sequences (edited or damaged manifest)");
   for (size_t i = 0; i < sequences.size(); ++i) {
     const std::string where = "manifest.sequences[" + std::to_string(i) + "]";
@@ -192,7 +188,7 @@ DemonstrationSet read_demonstrations(const std::string& dir) {
     Demonstration& d = set.sequences[i];
     const std::string path = (fs::path(dir) / d.file).string();
     const std::string bytes = read_file_bytes(path);
-    if (sha256_of(bytes) != d.sha256) fail(path, "does not match its sha256 in the manifest");
+    if (sha256_hex(bytes) != d.sha256) fail(path, "does not match its sha256 in the manifest");
     SafetensorsFile file;
     try {
       file = parse_safetensors(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());

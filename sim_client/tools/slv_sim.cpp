@@ -172,13 +172,7 @@ void show(const ShowArgs& a) {
   const Demonstration& d = set.sequences[size_t(a.sequence)];
   const EpisodeSpec spec = parse_episode_spec(d.episode, d.file + ": episode");
   std::vector<Image> frames;
-  const Index frame_values = Index(set.image_size) * set.image_size * 3;
-  for (Index f = 0; f < d.images.shape[0]; ++f) {
-    Image image{set.image_size, set.image_size, std::vector<uint8_t>(size_t(frame_values))};
-    for (Index p = 0; p < frame_values; ++p)
-      image.rgb[size_t(p)] = uint8_t(d.images.data[f * frame_values + p]);
-    frames.push_back(std::move(image));
-  }
+  for (Index f = 0; f < d.images.shape[0]; ++f) frames.push_back(tensor_frame(d.images, f));
   SheetOptions sheet = a.sheet;
   if (sheet.title.empty()) sheet.title = sheet_title(spec, d.steps);
   write_png(contact_sheet(frames, sheet), a.out);

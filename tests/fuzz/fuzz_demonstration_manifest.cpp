@@ -29,8 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (m.is_object() && m.contains("sequences")) {
     const std::string sequences =
         m["sequences"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    m["content_sha256"] =
-        slv::sha256_hex(reinterpret_cast<const uint8_t*>(sequences.data()), sequences.size());
+    m["content_sha256"] = slv::sha256_hex(sequences);
     parse(m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   }
   return 0;

@@ -94,6 +94,15 @@ TEST(Image, ResizeAveragesAreas) {
   EXPECT_THROW(resize_image(Image{2, 2, {}}, 1, 1), std::invalid_argument);
 }
 
+TEST(Image, FramesTensorRoundTrip) {
+  const std::vector<Image> frames = {gradient(4, 3), gradient(4, 3)};
+  const Tensor t = frames_tensor(frames);
+  EXPECT_EQ(t.shape, (Shape{2, 3, 4, 3}));
+  EXPECT_EQ(tensor_frame(t, 1).rgb, frames[1].rgb);
+  EXPECT_EQ(tensor_frame(t, 1).width, 4);
+  EXPECT_THROW(frames_tensor({gradient(4, 3), gradient(3, 4)}), std::invalid_argument);
+}
+
 TEST(WritePng, RefusesBadInput) {
   const Image image{2, 2, std::vector<uint8_t>(12, 128)};
   EXPECT_THROW(write_png(image, testing::TempDir() + "image.jpg"), std::invalid_argument);

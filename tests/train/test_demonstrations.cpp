@@ -63,7 +63,7 @@ class Demonstrations : public testing::Test {
     json m = json::parse(manifest_text());
     edit(m["sequences"]);
     const std::string text = m["sequences"].dump();
-    m["content_sha256"] = sha256_hex(reinterpret_cast<const uint8_t*>(text.data()), text.size());
+    m["content_sha256"] = sha256_hex(text);
     set_manifest(m);
   }
 
