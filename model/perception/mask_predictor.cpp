@@ -134,11 +134,13 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
   // near the word that no earlier word took (the largest, not the nearest: a few rim pixels of a
   // cube can match its name as well as the cube does).
   std::vector<RankedRegion> ranked;
+  std::vector<std::vector<double>> distance;  // [region][mention]
   for (Region& r : regions) {
     RankedRegion rr{std::move(r), -1, std::numeric_limits<double>::infinity(), 0};
+    std::vector<double>& d = distance.emplace_back();
     for (size_t m = 0; m < p.mentions.size(); ++m) {
-      const double d = colour_distance(rr.region, p.mentions[m].srgb);
-      if (d < rr.colour_distance) rr.colour_distance = d, rr.mention = int(m);
+      d.push_back(colour_distance(rr.region, p.mentions[m].srgb));
+      if (d[m] < rr.colour_distance) rr.colour_distance = d[m], rr.mention = int(m);
     }
     if (rr.mention >= 0) {
       rr.score = std::clamp(1 - rr.colour_distance / 100, 0.0, 1.0);
@@ -148,33 +150,31 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
     }
     ranked.push_back(std::move(rr));
   }
-  std::vector<int> chosen;
+  std::vector<size_t> chosen;
+  const auto taken = [&](size_t i) {
+    return std::find(chosen.begin(), chosen.end(), i) != chosen.end();
+  };
   for (size_t m = 0; m < p.mentions.size() && chosen.size() < 2; ++m) {
     for (size_t i = 0; i < ranked.size(); ++i) {  // largest first
-      if (std::find(chosen.begin(), chosen.end(), int(i)) != chosen.end()) continue;
-      if (colour_distance(ranked[i].region, p.mentions[m].srgb) <= o.max_colour_distance) {
-        chosen.push_back(int(i));
+      if (!taken(i) && distance[i][m] <= o.max_colour_distance) {
+        chosen.push_back(i);
         break;
       }
     }
   }
   if (p.mentions.empty()) {
     // Regions come largest first.
-    for (int i = 0; i < int(std::min<size_t>(2, ranked.size())); ++i) chosen.push_back(i);
+    for (size_t i = 0; i < std::min<size_t>(2, ranked.size()); ++i) chosen.push_back(i);
   }
 
-  // Best grounded first: the chosen ones in encoder order, then by score, then by size.
-  std::vector<size_t> order(ranked.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  const auto rank_of = [&](size_t i) {
-    const auto at = std::find(chosen.begin(), chosen.end(), int(i));
-    return at == chosen.end() ? chosen.size() : size_t(at - chosen.begin());
-  };
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-    if (rank_of(a) != rank_of(b)) return rank_of(a) < rank_of(b);
-    return ranked[a].score > ranked[b].score;
-  });
-  for (size_t i : order) p.regions.push_back(std::move(ranked[i]));
+  // Best grounded first: the chosen ones in encoder order, then the others by score.
+  std::vector<size_t> others;
+  for (size_t i = 0; i < ranked.size(); ++i)
+    if (!taken(i)) others.push_back(i);
+  std::stable_sort(others.begin(), others.end(),
+                   [&](size_t a, size_t b) { return ranked[a].score > ranked[b].score; });
+  for (size_t i : chosen) p.regions.push_back(std::move(ranked[i]));
+  for (size_t i : others) p.regions.push_back(std::move(ranked[i]));
 
   const size_t pixels = size_t(o.image_size) * o.image_size;
   p.mask_b.assign(pixels, 0);
