@@ -10,7 +10,6 @@
 #include <ctime>
 #include <iostream>
 #include <mutex>
-#include <random>
 
 namespace slv::server {
 namespace {
@@ -22,23 +21,13 @@ using Clock = std::chrono::steady_clock;
 thread_local Clock::time_point request_start;
 thread_local std::string request_id;
 
-std::string fresh_request_id() {
-  thread_local std::mt19937_64 rng(
-      std::random_device{}() ^ uint64_t(std::hash<std::thread::id>{}(std::this_thread::get_id())));
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id;
-  const uint64_t bits = rng();
-  for (int s = 60; s >= 0; s -= 4) id += kHex[(bits >> s) & 0xf];
-  return id;
-}
-
 // A client's X-Request-Id is kept if it is short and plain, so it cannot forge log lines.
 std::string request_id_of(const httplib::Request& req) {
   const std::string given = req.get_header_value("X-Request-Id");
-  if (given.empty() || given.size() > 64) return fresh_request_id();
+  if (given.empty() || given.size() > 64) return random_hex(16);
   for (char c : given)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
-      return fresh_request_id();
+      return random_hex(16);
   return given;
 }
 

@@ -52,7 +52,8 @@ void Metrics::write(std::string& out, const char* name, const char* help, const 
   out += std::string(name) + "_count " + std::to_string(h.count) + "\n";
 }
 
-std::string Metrics::text(size_t live_sessions, size_t queue_waiting, bool ready) const {
+std::string Metrics::text(size_t live_sessions, size_t evicted_sessions, size_t queue_waiting,
+                          bool ready) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out =
       "# HELP slv_http_requests_total HTTP requests by route template and status.\n"
@@ -69,7 +70,7 @@ std::string Metrics::text(size_t live_sessions, size_t queue_waiting, bool ready
   out +=
       "# HELP slv_sessions_evicted_total Sessions that expired or were pushed out.\n"
       "# TYPE slv_sessions_evicted_total counter\n";
-  out += "slv_sessions_evicted_total " + std::to_string(evictions_) + "\n";
+  out += "slv_sessions_evicted_total " + std::to_string(evicted_sessions) + "\n";
   out +=
       "# HELP slv_queue_waiting Jobs waiting for the inference queue.\n"
       "# TYPE slv_queue_waiting gauge\n";

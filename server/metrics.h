@@ -16,10 +16,11 @@ class Metrics {
   void count_request(const std::string& route, int status);
   void observe_regression(double seconds);
   void observe_step(double seconds);
-  void count_evictions(size_t total) { evictions_ = total; }
 
-  // The whole exposition; the gauges are read by the caller at scrape time.
-  std::string text(size_t live_sessions, size_t queue_waiting, bool ready) const;
+  // The whole exposition; the session, queue and readiness figures are the caller's, read at
+  // scrape time.
+  std::string text(size_t live_sessions, size_t evicted_sessions, size_t queue_waiting,
+                   bool ready) const;
 
  private:
   struct Histogram {
@@ -35,7 +36,6 @@ class Metrics {
   mutable std::mutex mutex_;
   std::map<std::pair<std::string, int>, uint64_t> requests_;
   Histogram regression_, step_;
-  size_t evictions_ = 0;
 };
 
 }  // namespace slv::server

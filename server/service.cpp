@@ -139,9 +139,9 @@ HttpResponse Service::handle(const HttpRequest& request) {
       response = json_response(
           200, {{"name", "slv-server"}, {"version", "0.1.0"}, {"extensions", json::array()}});
     } else if (route == "/metrics") {
-      metrics_.count_evictions(sessions_.evicted());
       response.content_type = "text/plain; version=0.0.4";
-      response.body = metrics_.text(sessions_.size(), queue_.waiting(), ready());
+      response.body =
+          metrics_.text(sessions_.size(), sessions_.evicted(), queue_.waiting(), ready());
     } else if (route == "/openapi.yaml") {
       response.content_type = "application/yaml";
       response.body = kOpenApiYaml;

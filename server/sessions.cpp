@@ -3,23 +3,18 @@
 #include <random>
 
 namespace slv::server {
-namespace {
-
-std::string random_id() {
-  static std::mutex mutex;
-  static std::random_device device;
-  static std::mt19937_64 rng((uint64_t(device()) << 32) ^ device());
-  std::lock_guard<std::mutex> lock(mutex);
+std::string random_hex(int digits) {
+  // From the operating system's generator (getrandom on Linux): session ids are the only key to a
+  // session, and a seeded generator's outputs can be predicted from earlier ones.
+  thread_local std::random_device device;
   static constexpr char kHex[] = "0123456789abcdef";
-  std::string id;
-  for (int i = 0; i < 2; ++i) {
-    const uint64_t bits = rng();
-    for (int s = 60; s >= 0; s -= 4) id += kHex[(bits >> s) & 0xf];
+  std::string out;
+  while (int(out.size()) < digits) {
+    const uint32_t bits = device();
+    for (int s = 28; s >= 0 && int(out.size()) < digits; s -= 4) out += kHex[(bits >> s) & 0xf];
   }
-  return id;
+  return out;
 }
-
-}  // namespace
 
 SessionStore::SessionStore(size_t max_sessions, std::chrono::milliseconds idle_ttl)
     : max_sessions_(max_sessions), ttl_(idle_ttl) {}
@@ -50,7 +45,7 @@ std::shared_ptr<Session> SessionStore::create(EpisodeState state, nlohmann::json
     sessions_.erase(oldest);
     ++evicted_;
   }
-  do session->id = random_id();
+  do session->id = random_hex(32);
   while (sessions_.count(session->id));
   sessions_[session->id] = session;
   return session;

@@ -17,6 +17,9 @@ namespace slv::server {
 
 using SteadyClock = std::chrono::steady_clock;
 
+// `digits` random hex digits from the operating system: session and request ids.
+std::string random_hex(int digits);
+
 struct Session {
   std::string id;
   EpisodeState state;         // guarded by step_mutex

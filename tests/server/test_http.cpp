@@ -60,23 +60,43 @@ json step_body() {
   return {{"image", b64(png(64, 48))}, {"joints", {0.1, -0.2, 0.3, 0.02}}};
 }
 
-// Bytes over a fresh TCP connection, and the reply up to the first `limit` bytes.
-std::string raw_exchange(int port, const std::string& request) {
+// A TCP connection to the server on loopback, with a 5 s receive timeout; -1 if it fails.
+int connect_loopback(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_port = htons(uint16_t(port));
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) return "";
+  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+    close(fd);
+    return -1;
+  }
   timeval timeout{5, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  (void)!write(fd, request.data(), request.size());
+  return fd;
+}
+
+// One response: the headers, then as many body bytes as its Content-Length says.
+std::string read_reply(int fd) {
   std::string reply;
   char buffer[4096];
   for (ssize_t n; (n = read(fd, buffer, sizeof buffer)) > 0;) {
     reply.append(buffer, size_t(n));
-    if (reply.find("\r\n\r\n") != std::string::npos && reply.find('}') != std::string::npos) break;
+    const size_t end = reply.find("\r\n\r\n");
+    if (end == std::string::npos) continue;
+    const size_t length = reply.find("Content-Length: ");
+    if (length == std::string::npos || length > end) break;
+    if (reply.size() >= end + 4 + std::stoul(reply.substr(length + 16))) break;
   }
+  return reply;
+}
+
+// Bytes over a fresh TCP connection, and the response.
+std::string raw_exchange(int port, const std::string& request) {
+  const int fd = connect_loopback(port);
+  if (fd < 0) return "";
+  (void)!write(fd, request.data(), request.size());
+  const std::string reply = read_reply(fd);
   close(fd);
   return reply;
 }
@@ -261,12 +281,8 @@ TEST(HttpDrain, SigtermKeepsStepsGoingRefusesNewSessionsAnswersTheRequestInFligh
 
   // A step whose body is still arriving when the listener closes.
   const std::string step = step_body().dump();
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(uint16_t(server.port()));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+  const int fd = connect_loopback(server.port());
+  ASSERT_GE(fd, 0);
   const std::string head = "POST /v1/sessions/" + id +
                            "/step HTTP/1.1\r\nHost: x\r\n"
                            "Content-Type: application/json\r\nContent-Length: " +
@@ -288,14 +304,7 @@ TEST(HttpDrain, SigtermKeepsStepsGoingRefusesNewSessionsAnswersTheRequestInFligh
   std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // the listener has closed
   const std::string rest = step.substr(10);
   ASSERT_EQ(write(fd, rest.data(), rest.size()), ssize_t(rest.size()));
-  std::string reply;
-  char buffer[4096];
-  timeval timeout{5, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  for (ssize_t n; (n = read(fd, buffer, sizeof buffer)) > 0;) {
-    reply.append(buffer, size_t(n));
-    if (reply.find("joint_targets") != std::string::npos) break;
-  }
+  const std::string reply = read_reply(fd);
   close(fd);
   EXPECT_THAT(reply, testing::StartsWith("HTTP/1.1 200"));
   EXPECT_EQ(exit_status.get(), 0);
