@@ -98,9 +98,11 @@ paths:
               schema: {$ref: '#/components/schemas/Session'}
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
+        '411': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
         '415': {$ref: '#/components/responses/Error'}
         '503': {$ref: '#/components/responses/Busy'}
+        '500': {$ref: '#/components/responses/Error'}
   /v1/sessions/{id}:
     parameters:
       - {name: id, in: path, required: true, schema: {type: string, pattern: '^[0-9a-f]{32}$'}}
@@ -115,6 +117,8 @@ paths:
               schema: {$ref: '#/components/schemas/SessionInfo'}
         '401': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '500': {$ref: '#/components/responses/Error'}
+        '503': {$ref: '#/components/responses/Busy'}
     delete:
       operationId: delete-session
       tags: [sessions]
@@ -122,6 +126,8 @@ paths:
         '204': {description: Deleted.}
         '401': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '500': {$ref: '#/components/responses/Error'}
+        '503': {$ref: '#/components/responses/Busy'}
   /v1/sessions/{id}/step:
     parameters:
       - {name: id, in: path, required: true, schema: {type: string, pattern: '^[0-9a-f]{32}$'}}
@@ -145,9 +151,11 @@ paths:
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
         '404': {$ref: '#/components/responses/Error'}
+        '411': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
         '415': {$ref: '#/components/responses/Error'}
         '503': {$ref: '#/components/responses/Busy'}
+        '500': {$ref: '#/components/responses/Error'}
   /v1/regress:
     post:
       operationId: regress
@@ -165,12 +173,14 @@ paths:
           description: The regression and the state blob for the first step.
           content:
             application/json:
-              schema: {$ref: '#/components/schemas/Regression'}
+              schema: {$ref: '#/components/schemas/StatelessRegression'}
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
+        '411': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
         '415': {$ref: '#/components/responses/Error'}
         '503': {$ref: '#/components/responses/Busy'}
+        '500': {$ref: '#/components/responses/Error'}
   /v1/step:
     post:
       operationId: step
@@ -192,15 +202,18 @@ paths:
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Error'}
         '409': {$ref: '#/components/responses/Error'}
+        '411': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
         '415': {$ref: '#/components/responses/Error'}
         '503': {$ref: '#/components/responses/Busy'}
+        '500': {$ref: '#/components/responses/Error'}
 components:
   responses:
     Error:
       description: |
         An error. Codes: invalid_json, invalid_field, missing_field, unknown_field,
-        invalid_base64, invalid_image, invalid_request, invalid_state (400); unauthorized (401);
+        invalid_base64, invalid_image, invalid_request, invalid_state, bad_request (400, the last
+        for what the HTTP layer cannot read); unauthorized (401);
         not_found, session_not_found, model_not_found (404); state_model_mismatch (409, a state
         blob of another model version); length_required (411); payload_too_large,
         image_too_large (413); unsupported_media_type, unsupported_encoding (415);
@@ -304,12 +317,15 @@ components:
         mask_b: {type: string, format: binary}
         mask_c: {type: string, format: binary}
     StatelessStepRequest:
-      allOf:
-        - {$ref: '#/components/schemas/StepRequest'}
-        - type: object
-          required: [state]
-          properties:
-            state: {type: string, description: The blob of the last regress or step answer.}
+      type: object
+      additionalProperties: false
+      required: [state, image, joints]
+      properties:
+        state: {type: string, description: The blob of the last regress or step answer.}
+        image: {$ref: '#/components/schemas/Image'}
+        joints: {$ref: '#/components/schemas/Joints'}
+        mask_b: {$ref: '#/components/schemas/Image'}
+        mask_c: {$ref: '#/components/schemas/Image'}
     StatelessStepForm:
       allOf:
         - {$ref: '#/components/schemas/StepForm'}
@@ -320,6 +336,8 @@ components:
     Points:
       type: array
       description: Six attention points, [x, y] in pixels of the model's image.
+      minItems: 6
+      maxItems: 6
       items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
     Regression:
       type: object
@@ -331,11 +349,11 @@ components:
           required: [iterations, loss, point_loss, language_loss]
           properties:
             iterations: {type: integer}
-            loss: {type: array, items: {type: number}, description: Before each update, then after the last.}
+            loss: {type: array, items: {type: number}, description: 'Before each update, then after the last.'}
             point_loss: {type: array, items: {type: number}}
             language_loss: {type: array, items: {type: number}}
         attention_points: {$ref: '#/components/schemas/Points'}
-        decoded_instruction: {type: string, description: The instruction the SLV stands for, decoded greedily.}
+        decoded_instruction: {type: string, description: 'The instruction the SLV stands for, decoded greedily.'}
         masks:
           type: object
           required: [source, rule]
@@ -344,7 +362,13 @@ components:
             rule: {type: string, enum: [named colours, single region, largest regions, no region, client]}
         timings_ms: {type: object, additionalProperties: {type: number}}
         model_version: {type: string, description: SHA-256 of the model's weights.}
-        state: {type: string, description: Only from /v1/regress.}
+    StatelessRegression:
+      allOf:
+        - {$ref: '#/components/schemas/Regression'}
+        - type: object
+          required: [state]
+          properties:
+            state: {type: string, description: The blob for the first step.}
     Session:
       allOf:
         - {$ref: '#/components/schemas/Regression'}
@@ -367,7 +391,7 @@ components:
         joint_targets: {$ref: '#/components/schemas/Joints'}
         predicted_points: {$ref: '#/components/schemas/Points'}
         attention_points: {$ref: '#/components/schemas/Points'}
-        step: {type: integer, description: This step's index in the episode, from 0.}
+        step: {type: integer, description: "This step's index in the episode, from 0."}
         timings_ms: {type: object, additionalProperties: {type: number}}
     SessionStep:
       allOf:

@@ -18,6 +18,7 @@ build_packages="
   libmujoco-dev
   libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev libbenchmark-dev
+  libyaml-cpp-dev curl jq wrk
 "
 
 runtime_packages="

@@ -20,6 +20,8 @@ using Clock = std::chrono::steady_clock;
 // What one connection thread knows about the request it is serving, from pre-routing to the log.
 thread_local Clock::time_point request_start;
 thread_local std::string request_id;
+// Whether the service answered (its statuses are final, even with an empty body) or the library.
+thread_local bool answered_by_service = false;
 
 // A client's X-Request-Id is kept if it is short and plain, so it cannot forge log lines.
 std::string request_id_of(const httplib::Request& req) {
@@ -97,6 +99,7 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
   s.set_pre_routing_handler([max_body](const httplib::Request& req, httplib::Response& res) {
     request_start = Clock::now();
     request_id = request_id_of(req);
+    answered_by_service = false;
     if (req.has_header("Transfer-Encoding")) {
       set_error(res, 411, "length_required",
                 "chunked bodies are not accepted; send Content-Length");
@@ -133,6 +136,7 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
   });
   const auto route = [this](const httplib::Request& req, httplib::Response& res) {
     const HttpResponse out = service_.handle(convert(req));
+    answered_by_service = true;
     res.status = out.status;
     for (const auto& [name, value] : out.headers) res.set_header(name, value);
     if (out.status != 204) res.set_content(out.body, out.content_type);
@@ -143,7 +147,8 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
   // Statuses the library sets itself (413, 400 on a malformed request, 404 for other methods).
   s.set_error_handler(
       httplib::Server::HandlerWithResponse([](const httplib::Request&, httplib::Response& res) {
-        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        if (answered_by_service || !res.body.empty())
+          return httplib::Server::HandlerResponse::Unhandled;
         if (res.status == 413)
           set_error(res, 413, "payload_too_large", "the body is larger than the server accepts");
         else if (res.status == 404 || res.status == 405)
@@ -174,6 +179,10 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
                       {"route", Service::route_of(req.method, req.path)},
                       {"status", res.status},
                       {"ms", ms}});
+    // A request the library refuses before pre-routing (a malformed request line) finds this
+    // thread's state as the last request left it: make that a fresh request's.
+    answered_by_service = false;
+    request_id = random_hex(16);
   });
 }
 

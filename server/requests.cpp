@@ -29,9 +29,18 @@ std::string brief(const json& v) {
   return s.size() > 40 ? s.substr(0, 37) + "..." : s;
 }
 
+// Deeper values are refused while parsing: copying or printing a value recurses once per level,
+// and a body of a few hundred kB nested 100k deep would overflow the stack.
+constexpr int kMaxJsonDepth = 32;
+
 json parse_json_text(const std::string& text, const std::string& what) {
+  const json::parser_callback_t limit_depth = [&](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxJsonDepth)
+      bad("invalid_json", what + " nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    return true;
+  };
   try {
-    return json::parse(text);
+    return json::parse(text, limit_depth);
   } catch (const json::parse_error& e) {
     // Not e.what(): it quotes the input, which need not be valid UTF-8.
     bad("invalid_json", what + " is not valid JSON (at byte " + std::to_string(e.byte) + ")");

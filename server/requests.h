@@ -3,6 +3,8 @@
 // give the same fields, and every problem is an ApiError with the HTTP status, a stable code and a
 // message for the client. Nothing here knows HTTP; the routes pass bodies in and errors out.
 //
+// JSON (the body, and multipart's joints and er) nested deeper than 32 levels is invalid_json.
+//
 // Fields (both forms):
 //   instruction  text, 1..max_instruction_bytes, valid UTF-8
 //   image        PNG or JPEG, any size up to max_image_pixels (JSON: base64 or a data URL)

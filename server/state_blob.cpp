@@ -2,9 +2,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
-#include "io/sha256.h"
 #include "io/base64.h"
+#include "io/sha256.h"
 
 namespace slv::server {
 namespace {
@@ -18,8 +19,16 @@ void put(std::string& out, uint32_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) out += char(v >> (8 * i) & 0xff);
 }
 
+// A count in `bytes` bytes; a state too large for the format is the server's error, not a blob
+// that would decode to another state.
+void put_count(std::string& out, size_t n, int bytes) {
+  if (bytes < 4 && n >> (8 * bytes) != 0)
+    throw std::length_error("state: " + std::to_string(n) + " does not fit the blob's count");
+  put(out, uint32_t(n), bytes);
+}
+
 void put_floats(std::string& out, const std::vector<float>& values, int count_bytes) {
-  put(out, uint32_t(values.size()), count_bytes);
+  put_count(out, values.size(), count_bytes);
   for (float f : values) {
     uint32_t bits;
     std::memcpy(&bits, &f, 4);
@@ -63,10 +72,10 @@ std::string StateCodec::encode(const EpisodeState& s) const {
   put(payload, kVersion, 2);
   payload += model_;
   put(payload, uint32_t(s.steps), 4);
-  put(payload, uint32_t(s.instruction.size()), 2);
-  payload += s.instruction.substr(0, 0xffff);
+  put_count(payload, s.instruction.size(), 2);
+  payload += s.instruction;
   put_floats(payload, s.slv, 2);
-  put(payload, uint32_t(s.lstm_h.size()), 2);
+  put_count(payload, s.lstm_h.size(), 2);
   for (size_t l = 0; l < s.lstm_h.size(); ++l) {
     put_floats(payload, s.lstm_h[l], 4);
     put_floats(payload, s.lstm_c[l], 4);

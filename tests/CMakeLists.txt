@@ -51,10 +51,14 @@ slv_add_test(test_bundle bundle/test_bundle.cpp)
 slv_add_test(test_server server/test_engine.cpp server/test_state_blob.cpp
              server/test_requests.cpp server/test_queue_sessions.cpp)
 target_link_libraries(test_server PRIVATE slv_server)
-# The real slv-server binary on an ephemeral port.
-slv_add_test(test_server_http server/test_http.cpp)
-target_link_libraries(test_server_http PRIVATE slv_server)
-target_compile_definitions(test_server_http PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>")
+# The real slv-server binary on an ephemeral port, its answers checked against api/openapi.yaml.
+find_package(yaml-cpp REQUIRED)
+slv_add_test(test_server_http server/test_http.cpp server/test_http_table.cpp
+             server/test_http_concurrency.cpp server/openapi_validator.cpp
+             server/test_openapi_validator.cpp)
+target_link_libraries(test_server_http PRIVATE slv_server yaml-cpp)
+target_compile_definitions(test_server_http PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>"
+                           SLV_OPENAPI_YAML="${CMAKE_SOURCE_DIR}/api/openapi.yaml")
 add_dependencies(test_server_http slv-server)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
              perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp
@@ -85,7 +89,8 @@ slv_add_render_test(test_sim_mask_grounding sim/test_mask_grounding.cpp)
 slv_add_render_test(test_sim_http_policy sim/test_http_policy.cpp)
 target_include_directories(test_sim_http_policy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_sim_http_policy PRIVATE PkgConfig::HTTPLIB)
-target_compile_definitions(test_sim_http_policy PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>")
+target_compile_definitions(test_sim_http_policy PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>"
+                           SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_sim_http_policy slv-server)
 
 # Writes tests/perception/fixtures/ (not a test: its output is committed).

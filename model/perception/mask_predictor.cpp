@@ -76,7 +76,9 @@ nlohmann::json mask_options_json(const MaskOptions& o) {
 MaskOptions parse_mask_options(const nlohmann::json& json) {
   if (!json.is_object()) throw std::invalid_argument("mask options must be a JSON object");
   MaskOptions o;
-  for (const auto& [key, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    const std::string& key = item.key();
+    const nlohmann::json& value = item.value();
     const auto& fields = option_fields();
     const auto f = std::find_if(fields.begin(), fields.end(),
                                 [&](const OptionField& f) { return key == f.name; });

@@ -16,3 +16,10 @@ slv_add_fuzzer(fuzz_image_decode fuzz_image_decode.cpp)
 target_link_libraries(fuzz_image_decode PRIVATE slv_perception)
 slv_add_fuzzer(fuzz_instruction fuzz_instruction.cpp)
 target_link_libraries(fuzz_instruction PRIVATE slv_perception)
+slv_add_fuzzer(fuzz_base64 fuzz_base64.cpp)
+
+# The server's parsers of request input (JSON and multipart bodies, state blobs).
+foreach(name fuzz_state_blob fuzz_request_json fuzz_request_multipart)
+  slv_add_fuzzer(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE slv_server)
+endforeach()

@@ -25,7 +25,9 @@ namespace slv::server {
 // The server binary as a child process, stderr (its JSON log) to a file.
 class ServerProcess {
  public:
-  ServerProcess(const std::string& bundle, const std::string& log, double drain_seconds = 0.5)
+  // `extra`: flags beyond the ones above (--api-key, --http-threads, ...).
+  ServerProcess(const std::string& bundle, const std::string& log, double drain_seconds = 0.5,
+                const std::vector<std::string>& extra = {})
       : log_(log) {
     std::vector<std::string> args = {SLV_SERVER_EXE,
                                      "--model",
@@ -38,6 +40,7 @@ class ServerProcess {
                                      "1",
                                      "--drain-seconds",
                                      std::to_string(drain_seconds)};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -92,6 +92,9 @@ TEST(Requests, EveryBadBodyGetsItsStatusAndCode) {
   const Bad table[] = {
       {"not JSON", [] { return std::string("{\"instruction\": "); }, 400, "invalid_json"},
       {"not an object", [] { return std::string("[1, 2]"); }, 400, "invalid_json"},
+      {"nested 100000 deep",
+       [] { return "{\"joints\": " + std::string(100000, '[') + std::string(100000, ']') + "}"; },
+       400, "invalid_json"},
       {"a number too large", [] { return std::string("{\"joints\": [1e999]}"); }, 400,
        "invalid_json"},
       {"invalid UTF-8", [] { return std::string("{\"instruction\": \"\xff\"}"); }, 400,

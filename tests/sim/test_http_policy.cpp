@@ -1,11 +1,14 @@
 // The simulator's HTTP policy against the real slv-server with a random model of the default
 // architecture: an episode of each task runs end to end in the session form and in the stateless
 // form, the result carries the server's regression (SLV, loss per iteration, decoded instruction)
-// and the steps' round trips, and a server that is not there is a clear error.
+// and the steps' round trips, and a server that is not there is a clear error. The README's curl
+// examples run against the same server.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "bundle/bundle.h"
 #include "http_policy.h"
@@ -86,6 +89,33 @@ TEST_F(HttpPolicyEpisodes, AnEpisodeOfEachTaskRunsInBothForms) {
       EXPECT_EQ(report["retries"], 0);
     }
   }
+}
+
+// The README's server examples, run as written with the server's port in place of 8080: every
+// command succeeds, no answer is an error, and the answers say what the comments promise.
+TEST_F(HttpPolicyEpisodes, TheReadmeServerExamplesRunAsWritten) {
+  std::ifstream in(std::string(SLV_SOURCE_DIR) + "/README.md");
+  const std::string readme{std::istreambuf_iterator<char>(in), {}};
+  const size_t marker = readme.find("<!-- server-examples");
+  ASSERT_NE(marker, std::string::npos);
+  const size_t begin = readme.find("```sh\n", marker) + 6;
+  std::string script = readme.substr(begin, readme.find("```\n", begin) - begin);
+  const std::string url = "SLV=http://127.0.0.1:8080";
+  ASSERT_EQ(script.rfind(url, 0), 0u) << "the examples start by naming the server";
+  script.replace(0, url.size(), "SLV=http://127.0.0.1:" + std::to_string(server_->port()));
+  std::ofstream(dir_ + "/examples.sh") << "set -eu -o pipefail\n" << script;
+
+  const std::string command =
+      "cd " SLV_SOURCE_DIR " && bash " + dir_ + "/examples.sh > " + dir_ + "/examples.out 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream out_file(dir_ + "/examples.out");
+  const std::string out{std::istreambuf_iterator<char>(out_file), {}};
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_EQ(out.find("\"error\""), std::string::npos) << out;
+  for (const char* expected :
+       {"200\n200\n", "\"name\": \"slv-server\"", "\"image_size\": 64", "slv_sessions",
+        "openapi: 3.0.3", "\"decoded_instruction\"", "\"joint_targets\"", "\n1\n204\n"})
+    EXPECT_NE(out.find(expected), std::string::npos) << expected << " not in:\n" << out;
 }
 
 TEST(HttpPolicy, AServerThatIsNotThereIsAClearError) {
