@@ -59,10 +59,12 @@ LoadedBundle random_bundle(const std::string& dir) {
   for (const InstructionMeaning& m : all_meanings())
     for (const Paraphrase& p : generate_paraphrases(m, ParaphraseSplit::Train))
       corpus.push_back(p.text);
+  // The language model's vocabulary is the tokenizer's, which the small corpus leaves short.
+  const Tokenizer tokenizer = Tokenizer::train(corpus, info.config.rwkv.vocab, {"<|endoftext|>"});
+  info.config.rwkv.vocab = tokenizer.vocab_size();
   Rng rng(1);
   JointModel model(info.config, rng);
-  save_bundle(dir, model, Tokenizer::train(corpus, info.config.rwkv.vocab, {"<|endoftext|>"}), info,
-              DType::F32);
+  save_bundle(dir, model, tokenizer, info, DType::F32);
   return load_bundle(dir);
 }
 
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
   const StepRequest step = step_request(body_from_json(body.step, limits), shape, limits, false);
   std::vector<double> regress_ms, step_ms;
   RegressResult regressed;
-  for (int i = 0; i < 5; ++i) {
+  for (int i = 0; i < 20; ++i) {
     const auto start = Clock::now();
     regressed = engine->regress(regress);
     regress_ms.push_back(ms_since(start));
@@ -169,9 +171,10 @@ int main(int argc, char** argv) {
 
   httplib::Client client("127.0.0.1", port);
   client.set_keep_alive(true);
+  client.set_tcp_nodelay(true);  // else Nagle and delayed ACKs add about 40 ms to each request
   std::vector<double> er_trip;
   std::string id, blob;
-  for (int i = 0; i < 10; ++i) {
+  for (int i = 0; i < 20; ++i) {
     const auto start = Clock::now();
     auto r = client.Post("/v1/sessions", body.regress, "application/json");
     er_trip.push_back(ms_since(start));
@@ -219,6 +222,7 @@ int main(int argc, char** argv) {
     threads.emplace_back([&, c] {
       httplib::Client own("127.0.0.1", port);
       own.set_keep_alive(true);
+      own.set_tcp_nodelay(true);
       while (Clock::now() < until) {
         auto r = own.Post(paths[c], body.step, "application/json");
         if (r && r->status == 200)

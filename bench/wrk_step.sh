@@ -8,7 +8,8 @@
 # Each keep-alive connection holds a server thread: start the server with more --http-threads
 # than CONNECTIONS, e.g. with the random default-size model of bench_server:
 #   build/bench/bench_server --save-model /tmp/bench-model
-#   build/server/slv-server --model /tmp/bench-model --http-threads 34 &
+#   build/server/slv-server --model /tmp/bench-model --http-threads 34 --queue 64 &
+# (with the default --queue of 16, 32 connections get 503 overloaded for part of their requests)
 set -eu
 url=${1:-http://127.0.0.1:8080}
 connections=${2:-32}

@@ -117,6 +117,9 @@ std::unique_ptr<Policy> make_policy(const RunArgs& a) {
 }
 
 void run(const RunArgs& a) {
+  if (a.no_images && a.policy != "expert")
+    throw std::invalid_argument("--no-images: only the expert runs without the camera; the " +
+                                a.policy + " policy sends camera images to the model");
   const std::vector<EpisodeSpec> episodes = load_episode_specs(a.spec);
   std::unique_ptr<Policy> policy = make_policy(a);
   fs::create_directories(a.out);

@@ -144,6 +144,7 @@ class CheckedClient {
   CheckedClient(int port, const OpenApiDocument& api)
       : port_(port), api_(api), client_("127.0.0.1", port) {
     client_.set_keep_alive(true);
+    client_.set_tcp_nodelay(true);
     client_.set_read_timeout(30, 0);
   }
   Reply get(const std::string& path) { return checked("GET", path, reply_of(client_.Get(path))); }
