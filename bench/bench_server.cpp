@@ -12,7 +12,8 @@
 //   - a step's round trip (session form and stateless form), one client: p50, p99;
 //   - the error regression's round trip (POST /v1/sessions), one client: p50, p99;
 //   - steps per second with N clients each stepping a session of its own, against what the
-//     compute time allows (one inference worker: 1 / compute time).
+//     compute time allows (one inference worker: 1 / the model's mean time per step, as the
+//     answers of the same window report it).
 // clang-format off
 #include "bundle/bundle.h"
 #include "scene.h"
@@ -214,7 +215,10 @@ int main(int argc, char** argv) {
     paths.push_back("/v1/sessions/" + json::parse(created->body)["session_id"].get<std::string>() +
                     "/step");
   }
+  // The bound is the model's own time per step during this window, as each answer reports it
+  // (timings_ms.step): the in-process figure above comes from a quieter machine.
   std::atomic<long> steps{0}, failures{0};
+  std::atomic<double> compute_ms{0};
   std::vector<std::thread> threads;
   const auto start = Clock::now();
   const auto until = start + std::chrono::duration<double>(seconds);
@@ -225,19 +229,22 @@ int main(int argc, char** argv) {
       own.set_tcp_nodelay(true);
       while (Clock::now() < until) {
         auto r = own.Post(paths[c], body.step, "application/json");
-        if (r && r->status == 200)
+        if (r && r->status == 200) {
           ++steps;
-        else
+          const double ms = json::parse(r->body)["timings_ms"]["step"];
+          for (double seen = compute_ms; !compute_ms.compare_exchange_weak(seen, seen + ms);) {
+          }
+        } else
           ++failures;
       }
     });
   for (std::thread& t : threads) t.join();
   const double elapsed = ms_since(start) / 1000;
-  const double rate = double(steps) / elapsed, bound = 1000.0 / percentile(step_ms, 50);
-  std::printf(
-      "\n%d clients, %.1f s: %.0f steps/s (%ld failed); the compute time allows %.0f/s "
-      "(1 / the in-process step's p50): %.0f %%\n",
-      clients, elapsed, rate, long(failures), bound, 100 * rate / bound);
+  const double rate = double(steps) / elapsed, bound = 1000.0 * double(steps) / compute_ms;
+  std::printf("\n%d clients, %.1f s: %.0f steps/s (%ld failed); the engine's mean %.3f ms per step "
+              "in this window allows %.0f/s on the one inference worker: %.0f %%\n",
+              clients, elapsed, rate, long(failures), compute_ms / double(steps), bound,
+              100 * rate / bound);
   http.stop();
   serving.join();
   std::filesystem::remove_all(scratch);
