@@ -37,16 +37,17 @@ inline std::string b64(const std::string& bytes) {
   return base64_encode(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
 }
 
-// The small test model has 4 joints.
+// The small test model has 4 joints; `seed` varies the frame and a joint within its range.
 inline nlohmann::json session_body(int iterations = 3, int seed = 0) {
   return {{"instruction", "Lift the red cube"},
           {"image", b64(png(64, 48, seed))},
-          {"joints", {0.1, -0.2, 0.3 - 0.01 * seed, 0.02}},
+          {"joints", {0.1, -0.2, 0.3 - 0.01 * (seed % 16), 0.02}},
           {"er", {{"iterations", iterations}}}};
 }
 
 inline nlohmann::json step_body(int seed = 0) {
-  return {{"image", b64(png(64, 48, seed))}, {"joints", {0.1, -0.2 + 0.01 * seed, 0.3, 0.02}}};
+  return {{"image", b64(png(64, 48, seed))},
+          {"joints", {0.1, -0.2 + 0.01 * (seed % 16), 0.3, 0.02}}};
 }
 
 // A TCP connection to the server on loopback, with a 5 s receive timeout; -1 if it fails.
