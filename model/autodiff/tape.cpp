@@ -66,9 +66,10 @@ int num_threads() {
 }
 
 void retain_freed_memory() {
-  constexpr int kBytes = 512 << 20;
-  mallopt(M_MMAP_THRESHOLD, kBytes);      // serve large blocks from the heap ...
-  mallopt(M_TRIM_THRESHOLD, 2 * kBytes);  // ... and do not shrink it after every free
+  // glibc refuses an M_MMAP_THRESHOLD above 32 MB, so the limit is lifted by turning mmap off:
+  // every block comes from the heap, which is then never trimmed.
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, -1);
 }
 
 }  // namespace slv

@@ -119,12 +119,14 @@ class Parameter {
 void set_num_threads(int threads);
 int num_threads();
 
-// Asks glibc's malloc to keep freed buffers of up to a few hundred MB for
-// reuse instead of handing them back to the kernel. Every training or ER step
-// allocates and frees activations of several MB; with malloc's defaults each
-// one is a fresh mapping that costs a page fault per 4 KiB page on first
-// touch, which halved the convolution throughput (docs/benchmarks.md).
-// Programs (not the library) call this once at start-up.
+// Asks glibc's malloc to keep every freed buffer for reuse instead of handing
+// it back to the kernel. Every training or ER step allocates and frees
+// activations of several MB (a training batch of whole demonstrations: GB);
+// with malloc's defaults each one is a fresh mapping that costs a page fault
+// per 4 KiB page on first touch, which halved the convolution throughput
+// (docs/benchmarks.md) and took two thirds of a full-size training epoch.
+// A process keeps its peak footprint. Programs (not the library) call this
+// once at start-up.
 void retain_freed_memory();
 
 }  // namespace slv

@@ -1,0 +1,104 @@
+#!/bin/sh
+# The default model from nothing: the demonstrations (slv-sim collect), the paraphrase corpus, the
+# prepared dataset, the tokenizer, the RWKV pretraining, then SATrRNN and the SLVs with the RWKV
+# frozen; the bundle goes to models/default/ with its card.md.
+#
+#   scripts/train-default.sh            the default recipe (fits a 2-core machine)
+#   scripts/train-default.sh --paper    the paper's 5000 joint epochs
+#
+# Every stage that is done is skipped, and an interrupted training resumes from its checkpoint
+# (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
+# (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools.
+# Needs the Release build (scripts/check.sh --fast, or cmake --build build).
+set -eu
+cd "$(dirname "$0")/.."
+
+work=${WORK:-data/pipeline}
+threads=${THREADS:-2}
+seed=${SEED:-0}
+sim=build/sim_client/slv-sim
+train="build/model/slv-train --threads $threads --seed $seed"
+
+# The recipe. The language model's held-out perplexity is lowest after its first epoch (88.7,
+# then 141, 208, 236 at epochs 2-4) while its training loss falls to a plateau near 1.0 by epoch
+# 4; 4 epochs is a first choice, to be settled by the evaluation.
+vocab=512
+lm_epochs=4
+lm_layers=4
+lm_width=128
+# A joint epoch takes about 32 s on the 2-vCPU VM, so 600 epochs take about 5.3 h: more than
+# the few hours the default recipe should take. Length-sorted batches (less padding) and the
+# image loss on a subset of frames are the next measures.
+joint_epochs=600
+joint_batch=8
+joint_lr=0.001
+if [ "${1:-}" = "--paper" ]; then
+  joint_epochs=5000
+  work=${WORK:-data/pipeline-paper}
+fi
+
+for tool in $sim build/model/slv-train; do
+  if [ ! -x "$tool" ]; then
+    echo "train-default: $tool is missing; build first (cmake --build build)" >&2
+    exit 1
+  fi
+done
+mkdir -p "$work"
+started=$(date +%s)
+
+stage() { echo "== $*"; }
+
+stage "demonstrations ($work/demonstrations)"
+if [ ! -f "$work/demonstrations/manifest.json" ]; then
+  $sim collect --seed "$seed" --out "$work/demonstrations"
+fi
+
+stage "paraphrase corpus ($work/corpus)"
+if [ ! -f "$work/corpus/test.txt" ]; then
+  $train corpus --out "$work/corpus"
+fi
+
+stage "prepared dataset ($work/prepared)"
+$train prepare --demonstrations "$work/demonstrations" --out "$work/prepared"
+
+stage "tokenizer ($work/tokenizer.json)"
+if [ ! -f "$work/tokenizer.json" ]; then
+  $train tokenizer --corpus "$work/corpus/train.txt" --vocab $vocab --out "$work/tokenizer.json"
+fi
+
+# A stage resumes from its checkpoint if it has one; a finished stage is not run again.
+resume_flag() {
+  if [ -f "$1/checkpoint.safetensors" ]; then echo "--resume"; fi
+}
+
+stage "language model pretraining ($work/lm, $lm_epochs epochs)"
+if [ ! -f "$work/lm/rwkv.safetensors" ]; then
+  # shellcheck disable=SC2046
+  $train lm --tokenizer "$work/tokenizer.json" --corpus "$work/corpus/train.txt" \
+    --test "$work/corpus/test.txt" --layers $lm_layers --width $lm_width \
+    --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
+fi
+
+stage "joint training ($work/joint, $joint_epochs epochs)"
+if [ ! -f "$work/joint/bundle/model.safetensors" ]; then
+  # shellcheck disable=SC2046
+  $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
+    --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
+    --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
+fi
+
+stage "models/default"
+rm -rf models/default.new
+cp -r "$work/joint/bundle" models/default.new
+{
+  echo
+  echo "## Pipeline"
+  echo
+  echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
+  echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`"
+  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs"
+  echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
+} >> models/default.new/card.md
+rm -rf models/default
+mv models/default.new models/default
+echo "wrote models/default"
