@@ -163,7 +163,8 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << "## Recipe\n\n- " << a.schedule.epochs << " epochs, batch " << a.options.batch_size
        << ", RAdam learning rate " << a.options.learning_rate << " (SLVs: x"
        << a.options.slv_learning_rate_scale << ")\n- input noise: images " << a.options.image_noise
-       << ", joints " << a.options.joint_noise << "\n- seed " << common.seed << ", threads "
+       << ", joints " << a.options.joint_noise << "\n- batches of similar length, jitter "
+       << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
        << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
        << outcome.seconds << " s\n";
   if (!outcome.last.empty()) {
@@ -367,6 +368,10 @@ int main(int argc, char** argv) {
   joint
       ->add_option("--joint-noise", train.joint_noise,
                    "Std of the noise on normalised input joints")
+      ->check(CLI::NonNegativeNumber);
+  joint
+      ->add_option("--length-jitter", train.length_jitter,
+                   "Batches group sequences of similar length, up to this many frames apart")
       ->check(CLI::NonNegativeNumber);
   joint->add_option("--joint-min", joint_args.joint_min,
                     "Per-joint lower bounds the dataset was normalised with, kept in the bundle "

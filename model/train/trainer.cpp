@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <numeric>
 #include <stdexcept>
 
 #include "train/training_state.h"
@@ -34,6 +33,24 @@ void place(const Tensor& from, Tensor& into, Index row) {
 }
 
 }  // namespace
+
+std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
+                                                        int batch_size, double jitter, Rng& rng) {
+  std::uniform_real_distribution<double> noise(-jitter, jitter);
+  std::vector<std::pair<double, size_t>> keyed;
+  for (size_t i = 0; i < lengths.size(); ++i)
+    keyed.emplace_back(static_cast<double>(lengths[i]) + noise(rng), i);
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::vector<size_t>> batches;
+  const size_t per_batch = static_cast<size_t>(batch_size);
+  for (size_t first = 0; first < keyed.size(); first += per_batch) {
+    std::vector<size_t>& batch = batches.emplace_back();
+    for (size_t k = first; k < std::min(keyed.size(), first + per_batch); ++k)
+      batch.push_back(keyed[k].second);
+  }
+  std::shuffle(batches.begin(), batches.end(), rng);
+  return batches;
+}
 
 Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options)
     : model_(model),
@@ -90,13 +107,11 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
 
 EpochStats Trainer::run_epoch() {
   const auto start = std::chrono::steady_clock::now();
-  std::vector<size_t> order(data_.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng_);
   EpochStats stats;
-  for (size_t first = 0; first < order.size(); first += options_.batch_size) {
-    const std::vector<size_t> members(
-        order.begin() + first, order.begin() + std::min(order.size(), first + options_.batch_size));
+  std::vector<Index> lengths;
+  for (const TrainingSequence& s : data_) lengths.push_back(s.images.shape[0]);
+  for (const std::vector<size_t>& members :
+       length_grouped_batches(lengths, options_.batch_size, options_.length_jitter, rng_)) {
     Tape tape;
     Losses l;
     {

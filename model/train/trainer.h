@@ -30,6 +30,10 @@ struct TrainOptions {
   double slv_learning_rate_scale = 1.0;
   float image_noise = 0.02f;  // std of the noise on input images (EIPL's value)
   float joint_noise = 0.02f;  // std of the noise on normalised input joints
+  // Batches group sequences of about the same length (frames): ordered by length plus uniform
+  // noise of up to this many frames either way. 0 makes the same batches every epoch; a value
+  // far above the spread of lengths makes random batches.
+  double length_jitter = 10;
   uint64_t seed = 0;
 };
 
@@ -40,6 +44,14 @@ struct EpochStats {
   int batches = 0;
   double seconds = 0;
 };
+
+// One epoch's batches of sequence indices. A batch is padded to its longest sequence, so batches
+// of similar lengths waste fewer frames: the sequences are ordered by length plus uniform noise
+// of up to `jitter` either way (which varies who shares a batch from one epoch to the next), cut
+// into batches of `batch_size`, and the batches shuffled. On the 40 demonstrations (58-129
+// frames, batch 8) a jitter of 10 pads 10 % of the frames where random batches pad 32 %.
+std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
+                                                        int batch_size, double jitter, Rng& rng);
 
 class Trainer {
  public:

@@ -1,8 +1,11 @@
-// Joint training: the losses fall, the RWKV stays put, and a run resumed from
-// a checkpoint continues exactly as the uninterrupted run.
+// Joint training: the losses fall, the RWKV stays put, a run resumed from a
+// checkpoint continues exactly as the uninterrupted run, and batches group
+// sequences of similar length.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <set>
 
 #include "small_models.h"
 #include "train/trainer.h"
@@ -89,6 +92,42 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
     EXPECT_TRUE((p->value().data == b.parameters().at(p->name()).value().data).all()) << p->name();
   }
   std::remove(path.c_str());
+}
+
+// Every sequence in exactly one batch; without jitter the batches are runs of the sorted lengths,
+// and with jitter the members of a batch still lie within 2 x jitter plus the gap of the next
+// lengths.
+TEST(LengthGroupedBatches, CoverEverySequenceOnceAndGroupSimilarLengths) {
+  const std::vector<Index> lengths{90, 10, 50, 11, 91, 52, 12, 92, 51, 13};
+  Rng rng(3);
+  const auto exact = length_grouped_batches(lengths, 3, 0, rng);
+  ASSERT_EQ(exact.size(), 4u);
+  std::set<std::vector<Index>> got;
+  for (const auto& batch : exact) {
+    std::vector<Index> l;
+    for (size_t i : batch) l.push_back(lengths[i]);
+    std::sort(l.begin(), l.end());
+    got.insert(l);
+  }
+  EXPECT_EQ(got, (std::set<std::vector<Index>>{{10, 11, 12}, {13, 50, 51}, {52, 90, 91}, {92}}));
+
+  std::set<std::vector<size_t>> compositions;
+  for (int epoch = 0; epoch < 20; ++epoch) {
+    std::vector<int> seen(lengths.size(), 0);
+    for (auto batch : length_grouped_batches(lengths, 3, 2.0, rng)) {
+      Index lo = 1000, hi = 0;
+      for (size_t i : batch) {
+        ++seen[i];
+        lo = std::min(lo, lengths[i]);
+        hi = std::max(hi, lengths[i]);
+      }
+      EXPECT_LE(hi - lo, 45);  // never a short and a long one together
+      std::sort(batch.begin(), batch.end());
+      compositions.insert(batch);
+    }
+    EXPECT_EQ(seen, std::vector<int>(lengths.size(), 1));
+  }
+  EXPECT_GT(compositions.size(), 4u);  // the jitter varies who shares a batch
 }
 
 }  // namespace
