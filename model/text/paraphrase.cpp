@@ -220,6 +220,18 @@ Choice with_synonym(Choice c, const InstructionMeaning& m, int nth) {
 
 }  // namespace
 
+const char* task_name(InstructionTask task) {
+  switch (task) {
+    case InstructionTask::Lift:
+      return "lift";
+    case InstructionTask::Roll:
+      return "roll";
+    case InstructionTask::Stack:
+      return "stack";
+  }
+  return "unknown";
+}
+
 bool operator==(const InstructionMeaning& a, const InstructionMeaning& b) {
   return a.task == b.task && a.cube == b.cube && a.base == b.base;
 }
@@ -254,6 +266,21 @@ std::string canonical_instruction(const InstructionMeaning& meaning) {
       return "Stack the " + meaning.cube + " cube to the " + meaning.base;
   }
   throw std::invalid_argument("unknown task");
+}
+
+std::vector<VerbForm> verb_forms() {
+  std::vector<VerbForm> out;
+  for (const VerbEntry& v : kVerbs) out.push_back({v.task, v.head, v.particle, v.prep, v.split});
+  return out;
+}
+
+std::vector<ColourWord> colour_words() {
+  std::vector<ColourWord> out;
+  for (const ColourEntry& c : kColours) {
+    out.push_back({c.name, c.name});
+    for (const char* synonym : c.synonyms) out.push_back({synonym, c.name});
+  }
+  return out;
 }
 
 std::vector<Paraphrase> generate_paraphrases(const InstructionMeaning& meaning,

@@ -48,6 +48,9 @@ namespace slv {
 
 enum class InstructionTask { Lift, Roll, Stack };
 
+// "lift", "roll" or "stack".
+const char* task_name(InstructionTask task);
+
 struct InstructionMeaning {
   InstructionTask task;
   std::string cube;  // "red", "green" or "blue"
@@ -89,6 +92,19 @@ struct Paraphrase {
   ParaphraseSplit split;
   ParaphraseDerivation derivation;
 };
+
+// The grammar's vocabulary, for reading sentences back (text/instruction_reading.h).
+struct VerbForm {
+  InstructionTask task;
+  std::string head;      // "pick"
+  std::string particle;  // "up" in "pick up"; empty when there is none
+  std::string prep;      // Stack: the words that introduce the base, "on top of"; else empty
+  ParaphraseSplit split;
+};
+// Every verb entry of both sides of the split, in table order.
+std::vector<VerbForm> verb_forms();
+// Every colour word: each canonical name and its synonyms, in table order.
+std::vector<ColourWord> colour_words();
 
 // Every sentence the grammar gives the meaning on that side of the split, without duplicates, in
 // a fixed order (structure, then verb, noun and adverb in table order, a synonym variant right

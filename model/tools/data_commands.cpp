@@ -15,10 +15,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-const char* task_word(InstructionTask t) {
-  return t == InstructionTask::Lift ? "lift" : t == InstructionTask::Roll ? "roll" : "stack";
-}
-
 }  // namespace
 
 void run_corpus(const CorpusArgs& a) {
@@ -30,7 +26,7 @@ void run_corpus(const CorpusArgs& a) {
     for (const InstructionMeaning& m : all_meanings()) {
       for (const Paraphrase& p : generate_paraphrases(m, split)) {
         text += p.text + "\n";
-        counts[{task_word(m.task), name}] += 1;
+        counts[{task_name(m.task), name}] += 1;
       }
     }
     const std::string path = (fs::path(a.out) / (name + ".txt")).string();

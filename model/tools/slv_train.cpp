@@ -17,6 +17,7 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -25,6 +26,7 @@
 #include "io/files.h"
 #include "io/sha256.h"
 #include "rwkv/checkpoint.h"
+#include "text/paraphrase.h"
 #include "tools/data_commands.h"
 #include "tools/epochs.h"
 #include "train/dataset.h"
@@ -37,6 +39,7 @@ namespace fs = std::filesystem;
 
 constexpr char kRwkvFile[] = "rwkv.safetensors";
 constexpr char kBundleDir[] = "bundle";
+constexpr char kTrainingSlvsFile[] = "training_slvs.json";
 
 struct Common {
   int threads = std::max(1u, std::thread::hardware_concurrency());
@@ -182,6 +185,35 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
   return card.str();
 }
 
+// training_slvs.json beside the bundle's weights: the SLV each demonstration was given, with the
+// meaning of its canonical instruction, for the analysis of the SLV space (the paper's Fig. 9).
+nlohmann::json training_slvs_json(const std::string& data_dir,
+                                  const std::vector<DatasetSequence>& data, const Tensor& slvs) {
+  const nlohmann::json manifest =
+      nlohmann::json::parse(read_file_bytes((fs::path(data_dir) / "manifest.json").string()));
+  nlohmann::json sequences = nlohmann::json::array();
+  const Index dim = slvs.shape[1];
+  for (size_t i = 0; i < data.size(); ++i) {
+    nlohmann::json entry = {
+        {"id", fs::path(manifest.at("sequences").at(i).at("file").get<std::string>()).stem()},
+        {"instruction", data[i].instructions.front()},
+        {"task", ""},
+        {"cube", ""},
+        {"base", ""}};
+    for (const InstructionMeaning& m : all_meanings()) {
+      if (canonical_instruction(m) == data[i].task) {
+        entry["task"] = task_name(m.task);
+        entry["cube"] = m.cube;
+        entry["base"] = m.base;
+      }
+    }
+    const float* row = slvs.data.data() + static_cast<Index>(i) * dim;
+    entry["slv"] = std::vector<float>(row, row + dim);
+    sequences.push_back(std::move(entry));
+  }
+  return {{"format", "slv-training-slvs"}, {"version", 1}, {"sequences", sequences}};
+}
+
 void run_joint(const JointArgs& a, const Common& common) {
   const std::vector<DatasetSequence> data = read_dataset(a.data);
   const Tokenizer tokenizer = Tokenizer::load(a.tokenizer);
@@ -229,6 +261,8 @@ void run_joint(const JointArgs& a, const Common& common) {
                         model_card(a, common, config, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
+  std::ofstream(fs::path(out) / kTrainingSlvsFile)
+      << training_slvs_json(a.data, data, trainer.slvs()).dump(1) << "\n";
   std::cerr << "wrote the model bundle " << out << "\n";
 }
 

@@ -49,7 +49,7 @@ struct EpochStats {
 // of similar lengths waste fewer frames: the sequences are ordered by length plus uniform noise
 // of up to `jitter` either way (which varies who shares a batch from one epoch to the next), cut
 // into batches of `batch_size`, and the batches shuffled. On the 40 demonstrations (58-129
-// frames, batch 8) a jitter of 10 pads 10 % of the frames where random batches pad 32 %.
+// frames, batch 8) a jitter of 10 adds 10 % padding frames where random batches add 32 %.
 std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
                                                         int batch_size, double jitter, Rng& rng);
 

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -71,7 +73,7 @@ class SlvTrain : public testing::Test {
       const Shape image{4, 3, 64, 64};
       data.push_back({uniform(image, 0.1f, 0.9f, rng), uniform(image, 0.1f, 0.9f, rng),
                       uniform(image, 0.1f, 0.9f, rng), uniform({4, 8}, 0.1f, 0.9f, rng), texts,
-                      texts[0].substr(0, texts[0].find(' '))});
+                      texts[0]});
       for (const std::string& text : texts) corpus << text << "\n";
     }
     corpus.close();
@@ -115,6 +117,24 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   for (const char* file : {"model.safetensors", "config.json", "tokenizer.json", "card.md"})
     EXPECT_TRUE(fs::is_regular_file(dir_ / "joint/bundle" / file)) << file;
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"), HasSubstr("3 sequences, 12 frames"));
+  // Each demonstration's learned SLV, with the meaning of its canonical instruction.
+  const json slvs = json::parse(read(dir_ / "joint/bundle/training_slvs.json"));
+  EXPECT_EQ(slvs["format"], "slv-training-slvs");
+  ASSERT_EQ(slvs["sequences"].size(), 3u);
+  const std::vector<std::array<std::string, 4>> meanings = {{"seq_000", "lift", "red", ""},
+                                                            {"seq_001", "roll", "green", ""},
+                                                            {"seq_002", "stack", "blue", "red"}};
+  for (size_t i = 0; i < 3; ++i) {
+    const json& e = slvs["sequences"][i];
+    EXPECT_EQ(e["id"], meanings[i][0]);
+    EXPECT_EQ(e["task"], meanings[i][1]);
+    EXPECT_EQ(e["cube"], meanings[i][2]);
+    EXPECT_EQ(e["base"], meanings[i][3]);
+    ASSERT_EQ(e["slv"].size(), 5u);
+    double size = 0;
+    for (const json& v : e["slv"]) size += std::abs(v.get<double>());
+    EXPECT_GT(size, 0.0);  // trained away from the zero start
+  }
   // The data's mask options travel in the bundle, every field written.
   const json masks = json::parse(read(dir_ / "joint/bundle/config.json"))["mask_predictor"];
   EXPECT_EQ(masks["grow"], 2);
