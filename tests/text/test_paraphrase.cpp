@@ -42,7 +42,8 @@ const std::map<std::string, std::set<std::string>> kColourWords = {
     {"blue", {"blue", "navy", "cobalt"}},
 };
 
-const char* task_name(InstructionTask t) {
+// Capitalised, as in the golden sentences.
+const char* task_label(InstructionTask t) {
   switch (t) {
     case InstructionTask::Lift:
       return "Lift";
@@ -55,7 +56,7 @@ const char* task_name(InstructionTask t) {
 }
 
 std::string describe(const InstructionMeaning& m) {
-  return std::string(task_name(m.task)) + " " + m.cube + (m.base.empty() ? "" : " on " + m.base);
+  return std::string(task_label(m.task)) + " " + m.cube + (m.base.empty() ? "" : " on " + m.base);
 }
 
 // Lower-case words, split at everything but letters.
@@ -84,7 +85,7 @@ std::vector<Paraphrase> all_of(Split split) {
 std::string serialise(const Paraphrase& p) {
   const ParaphraseDerivation& d = p.derivation;
   std::string s = p.text + "|" + describe(p.meaning) + "|" + (p.split == Split::Train ? "T" : "E") +
-                  "|" + d.verb + "|" + task_name(d.verb_task) + "|" + d.noun + "|" + d.base_noun +
+                  "|" + d.verb + "|" + task_label(d.verb_task) + "|" + d.noun + "|" + d.base_noun +
                   "|" + d.adverb + "|" + d.structure;
   for (const ColourWord& c : d.colours) s += "|" + c.word + "=" + c.colour;
   return s;
@@ -389,7 +390,7 @@ TEST(Paraphrase, CountsPerTaskAndSplitAreInRange) {
       }
     }
     for (const auto& [task, ns] : sizes) {
-      std::printf("[ paraphrases ] %-5s %-5s per meaning: %zu..%zu\n", task_name(task),
+      std::printf("[ paraphrases ] %-5s %-5s per meaning: %zu..%zu\n", task_label(task),
                   split == Split::Train ? "Train" : "Test", *ns.begin(), *ns.rbegin());
     }
   }
