@@ -19,6 +19,7 @@ build_packages="
   libegl-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev curl jq wrk
+  python3 python3-matplotlib python3-numpy python3-pil
 "
 
 runtime_packages="

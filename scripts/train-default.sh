@@ -32,6 +32,11 @@ lm_width=128
 joint_epochs=600
 joint_batch=8
 joint_lr=0.001
+# Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
+# the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
+# so the motion learned to do without them. Ten times the rate lets them spread by about as much
+# in 600 epochs as the paper's 5000 epochs at one rate would.
+joint_slv_lr_scale=10
 if [ "${1:-}" = "--paper" ]; then
   joint_epochs=5000
   work=${WORK:-data/pipeline-paper}
@@ -83,7 +88,7 @@ stage "joint training ($work/joint, $joint_epochs epochs)"
 if [ ! -f "$work/joint/bundle/model.safetensors" ]; then
   # shellcheck disable=SC2046
   $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
-    --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
+    --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr --slv-lr-scale $joint_slv_lr_scale \
     --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
 fi
 

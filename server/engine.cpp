@@ -114,7 +114,7 @@ RegressResult Engine::regress(const RegressRequest& r) {
   return out;
 }
 
-StepResult Engine::step(EpisodeState& state, const StepRequest& r) {
+StepResult Engine::step(EpisodeState& state, const StepRequest& r, StepTrace* trace) {
   const auto start = Clock::now();
   const Frame f = frame(r.image, state.instruction, r.masks, r.joints);
   std::vector<ops::LstmState> lstm = bundle_.model->satrrnn().initial_state(1);
@@ -127,9 +127,13 @@ StepResult Engine::step(EpisodeState& state, const StepRequest& r) {
       throw InvalidRequest("the episode state does not fit this model");
     lstm[l] = {Var(row(state.lstm_h[l])), Var(row(state.lstm_c[l]))};
   }
-  const StepOutput out = bundle_.model->step(
-      Var(batch_of_one(f.image)), Var(batch_of_one(f.mask_b)), Var(batch_of_one(f.mask_c)),
-      Var(batch_of_one(f.joints)), Var(row(state.slv)), lstm, false);
+  const StepOutput out =
+      bundle_.model->step(Var(batch_of_one(f.image)), Var(batch_of_one(f.mask_b)),
+                          Var(batch_of_one(f.mask_c)), Var(batch_of_one(f.joints)),
+                          Var(row(state.slv)), lstm, false, trace ? &trace->attention : nullptr);
+  if (trace) {
+    for (Tensor& layer : trace->attention) layer.shape.erase(layer.shape.begin());  // batch of 1
+  }
 
   StepResult result;
   const Normalisation& n = bundle_.info.normalisation;

@@ -64,6 +64,14 @@ struct StepResult {
   double ms = 0;
 };
 
+// What a traced step also reports, for the analysis of the model (slv-sim trace): the
+// transformer's self-attention weights, one [heads, tokens, tokens] tensor per layer (row i: how
+// token i attends to each token; token 0 is the joints, 1..6 the attention points). The LSTM's
+// state after the step is the EpisodeState's.
+struct StepTrace {
+  std::vector<Tensor> attention;
+};
+
 // A request the model cannot serve as it stands (wrong joint count, mask size, ...): the message
 // is for the client.
 class InvalidRequest : public std::invalid_argument {
@@ -77,7 +85,8 @@ class Engine {
   explicit Engine(LoadedBundle bundle);
 
   RegressResult regress(const RegressRequest& request);
-  StepResult step(EpisodeState& state, const StepRequest& request);
+  // `trace`, when given, receives the step's internals; the step is the same without.
+  StepResult step(EpisodeState& state, const StepRequest& request, StepTrace* trace = nullptr);
 
   const BundleInfo& info() const { return bundle_.info; }
   int image_size() const { return int(bundle_.info.config.satrrnn.image_size); }

@@ -43,26 +43,6 @@ json points_json(const std::vector<Point>& points) {
   return out;
 }
 
-json regression_json(const RegressResult& r, const std::string& model_version) {
-  return {{"slv", r.state.slv},
-          {"er",
-           {{"iterations", r.losses.empty() ? 0 : r.losses.size() - 1},
-            {"loss", r.losses},
-            {"point_loss", r.point_losses},
-            {"language_loss", r.language_losses}}},
-          {"attention_points", points_json(r.encoded_points)},
-          {"decoded_instruction", r.decoded_instruction},
-          {"masks",
-           {{"source", r.client_masks ? "client" : "predicted"},
-            {"rule", r.client_masks ? "client" : mask_rule_name(r.mask_rule)}}},
-          {"timings_ms",
-           {{"masks", r.masks_ms},
-            {"encode", r.encode_ms},
-            {"regress", r.regress_ms},
-            {"decode", r.decode_ms}}},
-          {"model_version", model_version}};
-}
-
 json step_json(const StepResult& s) {
   return {{"joint_targets", s.joint_targets},
           {"predicted_points", points_json(s.predicted_points)},
@@ -84,6 +64,26 @@ bool is_session_id(const std::string& id) {
 }
 
 }  // namespace
+
+json regression_json(const RegressResult& r, const std::string& model_version) {
+  return {{"slv", r.state.slv},
+          {"er",
+           {{"iterations", r.losses.empty() ? 0 : r.losses.size() - 1},
+            {"loss", r.losses},
+            {"point_loss", r.point_losses},
+            {"language_loss", r.language_losses}}},
+          {"attention_points", points_json(r.encoded_points)},
+          {"decoded_instruction", r.decoded_instruction},
+          {"masks",
+           {{"source", r.client_masks ? "client" : "predicted"},
+            {"rule", r.client_masks ? "client" : mask_rule_name(r.mask_rule)}}},
+          {"timings_ms",
+           {{"masks", r.masks_ms},
+            {"encode", r.encode_ms},
+            {"regress", r.regress_ms},
+            {"decode", r.decode_ms}}},
+          {"model_version", model_version}};
+}
 
 Service::Service(ServiceOptions options)
     : options_(std::move(options)),

@@ -21,6 +21,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -48,6 +49,10 @@ struct HttpResponse {
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
 };
+
+// The body of a regression's answer (POST /v1/sessions and /v1/regress, before the session id or
+// the state is added): SLV, ER losses, attention points, decoded instruction, masks, timings.
+nlohmann::json regression_json(const RegressResult& result, const std::string& model_version);
 
 struct ServiceOptions {
   Limits limits;

@@ -19,11 +19,31 @@ std::string png_base64(const Image& image) {
   return base64_encode(png.data(), png.size());
 }
 
+// The measured joints within their ranges: fingers closed on nothing press past their travel by
+// a few millimetres (the joint limit is soft), which the server's range check would refuse.
 json joints_json(const Joints& j) {
-  return json(std::vector<double>(j.begin(), j.end()));
+  std::vector<double> values(j.begin(), j.end());
+  for (size_t i = 0; i < values.size(); ++i)
+    values[i] = std::clamp(values[i], kJointLower[i], kJointUpper[i]);
+  return json(values);
 }
 
 }  // namespace
+
+void check_server_ready(const HttpPolicyOptions& options) {
+  httplib::Client client(options.server);
+  if (!client.is_valid()) throw HttpPolicyError("not a server URL: " + options.server);
+  client.set_connection_timeout(options.timeout_seconds, 0);
+  client.set_read_timeout(options.timeout_seconds, 0);
+  const httplib::Result r = client.Get("/v2/health/ready");
+  if (!r)
+    throw HttpPolicyError("/v2/health/ready: " + httplib::to_string(r.error()) + " (" +
+                          options.server + ")");
+  if (r->status != 200)
+    throw HttpPolicyError("/v2/health/ready: " + std::to_string(r->status) + " (" + options.server +
+                              " is not ready to serve)",
+                          r->status);
+}
 
 HttpPolicy::HttpPolicy(HttpPolicyOptions options)
     : options_(std::move(options)), client_(std::make_unique<httplib::Client>(options_.server)) {
@@ -54,8 +74,9 @@ json HttpPolicy::post(const std::string& path, const json& body, bool retry) {
       const json error =
           answer.is_object() ? answer.value("error", json::object()) : json::object();
       throw HttpPolicyError(path + ": " + std::to_string(r->status) + " " +
-                            error.value("code", std::string("?")) + ": " +
-                            error.value("message", r->body.substr(0, 200)));
+                                error.value("code", std::string("?")) + ": " +
+                                error.value("message", r->body.substr(0, 200)),
+                            r->status);
     }
     if (!retry || attempt >= options_.retries)
       throw HttpPolicyError(path + ": " + httplib::to_string(r.error()) + " (" + options_.server +
@@ -74,6 +95,7 @@ void HttpPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   end_session();
   state_.clear();
   step_ms_.clear();
+  regression_ = json::object();  // a failed call leaves no earlier episode's answer behind
   json body = {{"instruction", spec.instruction},
                {"image", png_base64(*first.image)},
                {"joints", joints_json(first.joints)}};

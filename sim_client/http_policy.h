@@ -3,11 +3,13 @@
 // runs the error regression; then at every step it sends the image and joints and takes the
 // joint targets back. Either a server-held session (POST /v1/sessions, deleted at the end) or the
 // stateless form (POST /v1/regress and /v1/step, the state blob carried here), which is retried
-// on a lost connection because a step with the same state gives the same answer.
+// on a lost connection because a step with the same state gives the same answer. The measured
+// joints go to the server within kJointLower..kJointUpper (scene.h).
 #pragma once
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,8 +33,15 @@ struct HttpPolicyOptions {
 // A failed call: the server's error code and message, or the transport error.
 class HttpPolicyError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit HttpPolicyError(const std::string& message, int status = 0)
+      : std::runtime_error(message), status(status) {}
+  // The HTTP status of the server's error answer; 0 when no usable answer came (the server was
+  // not reached, or its answer does not fit the simulator).
+  int status;
 };
+
+// GET /v2/health/ready: throws HttpPolicyError unless the server is there with its model loaded.
+void check_server_ready(const HttpPolicyOptions& options);
 
 class HttpPolicy : public Policy {
  public:

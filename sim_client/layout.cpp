@@ -76,4 +76,12 @@ Layout random_test_layout(std::mt19937_64& rng) {
   throw std::runtime_error("the test range cannot hold three cubes this far apart");
 }
 
+Layout random_layout(const std::string& positions, std::mt19937_64& rng) {
+  if (positions == "test") return random_test_layout(rng);
+  if (positions != "training")
+    throw std::invalid_argument("unknown positions \"" + positions + "\" (training or test)");
+  const std::vector<Arrangement> unseen = held_out_arrangements();
+  return layout_at_slots(unseen[std::uniform_int_distribution<size_t>(0, unseen.size() - 1)(rng)]);
+}
+
 }  // namespace slv::sim

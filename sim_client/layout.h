@@ -65,4 +65,9 @@ Layout layout_at_slots(const Arrangement& slots);
 // enough apart (a fixed number of tries; throws if the range cannot hold them).
 Layout random_test_layout(std::mt19937_64& rng);
 
+// The layout of an evaluation case: "training", the training positions in a held-out arrangement
+// drawn uniformly (case 1); "test", random_test_layout (case 2). Throws std::invalid_argument
+// for other names.
+Layout random_layout(const std::string& positions, std::mt19937_64& rng);
+
 }  // namespace slv::sim

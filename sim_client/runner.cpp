@@ -32,6 +32,9 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, cons
   const auto record = [&](const Image& image) {
     result.joints.push_back(scene.joints());
     if (options.keep_frames && options.render_images) result.frames.push_back(image);
+    if (options.video_width > 0 && options.video_height > 0)
+      result.video_frames.push_back(
+          renderer.render(scene.data(), "video", options.video_width, options.video_height));
   };
   int held = 0;
   Verdict verdict{false, "the episode ran no step"};

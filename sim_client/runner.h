@@ -28,6 +28,9 @@ struct RunOptions {
   // (recording demonstrations), and success then means the task's check held
   // over the last success_hold_steps steps.
   bool stop_at_success = true;
+  // Also keep every frame of the "video" camera at this size (0 x 0: none), for videos of the
+  // episode; not counted in render_ms.
+  int video_width = 0, video_height = 0;
 };
 
 struct EpisodeResult {
@@ -37,8 +40,9 @@ struct EpisodeResult {
   int steps = 0;
   // Per control step, measured over the episode (ms).
   double physics_ms = 0, render_ms = 0, policy_ms = 0;
-  std::vector<Joints> joints;  // measured at each control step, before acting
-  std::vector<Image> frames;   // the front images, with keep_frames
+  std::vector<Joints> joints;       // measured at each control step, before acting
+  std::vector<Image> frames;        // the front images, with keep_frames
+  std::vector<Image> video_frames;  // the video camera's, with video_width x video_height
   nlohmann::json policy_report;
 };
 

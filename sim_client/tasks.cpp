@@ -103,6 +103,12 @@ Task parse_task(const std::string& name) {
   throw std::invalid_argument("unknown task \"" + name + "\" (lift, roll or stack)");
 }
 
+TaskGoal random_goal(Task task, std::mt19937_64& rng) {
+  std::array<CubeColour, kCubes> order = kAllColours;
+  std::shuffle(order.begin(), order.end(), rng);
+  return {task, order[0], task == Task::Stack ? order[1] : order[0]};
+}
+
 Verdict judge(const TaskGoal& goal, const WorldState& start, const WorldState& now,
               const Thresholds& limits) {
   if (goal.task == Task::Stack && goal.cube == goal.base)

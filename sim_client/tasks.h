@@ -20,6 +20,7 @@
 
 #include <Eigen/Dense>
 #include <array>
+#include <random>
 #include <string>
 
 #include "layout.h"
@@ -66,6 +67,9 @@ struct Verdict {
   bool success = false;
   std::string reason;  // why it succeeded or, if not, what is missing
 };
+
+// Colours drawn at random: the cube uniformly; for Stack the base uniformly among the others.
+TaskGoal random_goal(Task task, std::mt19937_64& rng);
 
 Verdict judge(const TaskGoal& goal, const WorldState& start, const WorldState& now,
               const Thresholds& limits = Thresholds{});

@@ -32,7 +32,7 @@ slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_sha256 io/test_sha256.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 slv_add_test(test_tokenizer text/test_tokenizer.cpp)
-slv_add_test(test_paraphrase text/test_paraphrase.cpp)
+slv_add_test(test_paraphrase text/test_paraphrase.cpp text/test_instruction_reading.cpp)
 target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/text/fixtures")
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
@@ -69,7 +69,8 @@ target_compile_definitions(test_perception
 
 # The simulator client: success checks, layouts and episode specs on fixed
 # states; the scene's physics and kinematics; headless rendering.
-slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp sim/test_contact_sheet.cpp)
+slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp sim/test_contact_sheet.cpp
+             sim/test_evaluation.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
 slv_add_test(test_sim_scene sim/test_scene.cpp)
 target_link_libraries(test_sim_scene PRIVATE slv_sim)
@@ -86,12 +87,23 @@ endfunction()
 slv_add_render_test(test_sim_renderer sim/test_renderer.cpp)
 slv_add_render_test(test_sim_collect sim/test_collect.cpp)
 slv_add_render_test(test_sim_mask_grounding sim/test_mask_grounding.cpp)
-slv_add_render_test(test_sim_http_policy sim/test_http_policy.cpp)
+slv_add_render_test(test_sim_http_policy sim/test_http_policy.cpp sim/test_evaluation_run.cpp)
 target_include_directories(test_sim_http_policy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_sim_http_policy PRIVATE PkgConfig::HTTPLIB)
 target_compile_definitions(test_sim_http_policy PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>"
-                           SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-add_dependencies(test_sim_http_policy slv-server)
+                           SLV_SIM_EXE="$<TARGET_FILE:slv-sim>" SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_sim_http_policy slv-server slv-sim)
+# Traces (slv-sim trace) and the report drawn from them (scripts/report.py). The report runs with
+# Debian's interpreter, which has python3-matplotlib, before any other python3 on PATH; without
+# matplotlib its tests fail and say so.
+find_program(SLV_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(SLV_PYTHON3 python3)
+slv_add_render_test(test_sim_trace sim/test_trace.cpp)
+target_include_directories(test_sim_trace PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_sim_trace PRIVATE slv_sim_local)
+target_compile_definitions(test_sim_trace PRIVATE SLV_SIM_EXE="$<TARGET_FILE:slv-sim>"
+                           SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SLV_PYTHON3="${SLV_PYTHON3}")
+add_dependencies(test_sim_trace slv-sim)
 
 # Writes tests/perception/fixtures/ (not a test: its output is committed).
 add_executable(make_mask_fixtures sim/make_mask_fixtures.cpp)

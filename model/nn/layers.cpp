@@ -99,9 +99,9 @@ TransformerLayer::TransformerLayer(ParameterStore& store, const std::string& nam
   ff_out = Linear(store, name + ".ff_out", ff_width, width, Activation{}, rng);
 }
 
-Var TransformerLayer::forward(const Var& x) const {
-  const Var attended =
-      ops::layer_norm(ops::add(x, ops::self_attention(x, attention)), norm1_gamma, norm1_beta);
+Var TransformerLayer::forward(const Var& x, Tensor* probabilities) const {
+  const Var attended = ops::layer_norm(
+      ops::add(x, ops::self_attention(x, attention, probabilities)), norm1_gamma, norm1_beta);
   return ops::layer_norm(ops::add(attended, ff_out.forward(ff_in.forward(attended))), norm2_gamma,
                          norm2_beta);
 }

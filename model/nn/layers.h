@@ -58,7 +58,9 @@ struct TransformerLayer {
   TransformerLayer() = default;
   TransformerLayer(ParameterStore& store, const std::string& name, Index width, int heads,
                    Index ff_width, float slope, Rng& rng);
-  Var forward(const Var& x) const;
+  // `probabilities`, when given, receives the self-attention's softmax weights [N, heads, T, T]
+  // (row i: how token i attends to each token); the output is the same either way.
+  Var forward(const Var& x, Tensor* probabilities = nullptr) const;
 };
 
 // Stacked layer-normalised LSTM cells; layer l > 0 reads layer l-1's h.

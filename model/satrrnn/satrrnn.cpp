@@ -62,11 +62,13 @@ Var Satrrnn::extract_features(const Var& image) const {
   return run(image_encoder_, image);
 }
 
-Var Satrrnn::attend(const Var& points, const Var& joints) const {
+Var Satrrnn::attend(const Var& points, const Var& joints, std::vector<Tensor>* attention) const {
   const Index n = joints.shape()[0];
   const Var joint = ops::reshape(joint_token_.forward(joints), {n, 1, config_.token_width});
   Var tokens = ops::concat({joint, point_token_.forward(points)}, 1);  // [N, 7, 20]
-  for (const nn::TransformerLayer& layer : transformer_) tokens = layer.forward(tokens);
+  if (attention) attention->assign(transformer_.size(), Tensor());
+  for (size_t l = 0; l < transformer_.size(); ++l)
+    tokens = transformer_[l].forward(tokens, attention ? &(*attention)[l] : nullptr);
   return ops::reshape(tokens, {n, config_.tokens() * config_.token_width});
 }
 

@@ -33,7 +33,10 @@ class Satrrnn {
   // (i-a): the feature map [N, 6, 58, 58]; only the image decoder reads it, so
   // a step that predicts no image skips it.
   Var extract_features(const Var& image) const;
-  Var attend(const Var& points, const Var& joints) const;
+  // (ii) tokens + transformer: points [N, 6, 2], joints [N, 8] -> [N, 140]. Token 0 is the
+  // joints, tokens 1..6 the points in extract_points' order. `attention`, when given, receives
+  // each transformer layer's softmax weights [N, heads, 7, 7] (for analysis; no other effect).
+  Var attend(const Var& points, const Var& joints, std::vector<Tensor>* attention = nullptr) const;
   Var recur(const Var& attended, const Var& context, std::vector<ops::LstmState>& state) const;
   Var predict_points(const Var& h) const;  // [N, 6, 2]
   Var predict_joints(const Var& h) const;  // [N, 8]

@@ -97,9 +97,10 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
 
 StepOutput JointModel::step(const Var& image, const Var& mask_b, const Var& mask_c,
                             const Var& joints, const Var& slv, std::vector<ops::LstmState>& state,
-                            bool predict_image) const {
+                            bool predict_image, std::vector<Tensor>* attention) const {
   const Var points = satrrnn_.extract_points(mask_b, mask_c);
-  const Var h = satrrnn_.recur(satrrnn_.attend(points, joints), shared_.motion_context(slv), state);
+  const Var h = satrrnn_.recur(satrrnn_.attend(points, joints, attention),
+                               shared_.motion_context(slv), state);
   StepOutput out{satrrnn_.predict_joints(h), satrrnn_.predict_points(h), points, Var()};
   if (predict_image) out.image = satrrnn_.decode(out.points, satrrnn_.extract_features(image));
   return out;

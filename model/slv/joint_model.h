@@ -67,9 +67,11 @@ class JointModel {
   Var language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv) const;
 
   // One step of motion generation from the current frame; `state` (from
-  // satrrnn().initial_state) carries the LSTM across steps.
+  // satrrnn().initial_state) carries the LSTM across steps. `attention`, when
+  // given, receives the transformer's weights as Satrrnn::attend reports them.
   StepOutput step(const Var& image, const Var& mask_b, const Var& mask_c, const Var& joints,
-                  const Var& slv, std::vector<ops::LstmState>& state, bool predict_image) const;
+                  const Var& slv, std::vector<ops::LstmState>& state, bool predict_image,
+                  std::vector<Tensor>* attention = nullptr) const;
 
  private:
   JointConfig config_;

@@ -3,9 +3,11 @@
 //   render  a PNG of a layout from the model's front camera or the video camera
 //   specs   write an episode spec file of random goals at training or test positions
 //   run     run the episodes of a spec file with a policy, one JSON result per episode
+//   eval    the paper's Table II through slv-server, without and with the error regression
 //   collect record the demonstration dataset with the scripted expert
 //   show    write a contact sheet PNG of one recorded demonstration
 //   masks   show what the mask predictor makes of an image and an instruction
+//   trace   run episodes with the model in process, writing what it saw and did (docs/report.md)
 //
 // Every failure ends with a one-line message on stderr and exit code 1.
 #include <CLI/CLI.hpp>
@@ -18,11 +20,13 @@
 #include "collect.h"
 #include "contact_sheet.h"
 #include "episode_spec.h"
+#include "evaluation.h"
 #include "http_policy.h"
 #include "layout.h"
 #include "renderer.h"
 #include "runner.h"
 #include "scene.h"
+#include "trace.h"
 #include "train/demonstrations.h"
 
 namespace slv::sim {
@@ -59,6 +63,16 @@ struct RunArgs {
   bool sheets = false;
 };
 
+struct EvalArgs {
+  HttpPolicyOptions http;
+  std::string out = "evaluation";
+  std::string spec;
+  TableSpecOptions table;
+  std::string conditions = "no-er,er";
+  int er_iterations = -1;
+  bool resume = false;
+};
+
 struct ShowArgs {
   std::string dataset = "data/demonstrations";
   int sequence = 0;
@@ -68,14 +82,6 @@ struct ShowArgs {
 
 std::string sheet_title(const EpisodeSpec& spec, int steps) {
   return spec.id + ": \"" + spec.instruction + "\", " + std::to_string(steps) + " steps";
-}
-
-// "training": the training positions in an arrangement no demonstration uses
-// (evaluation case 1); "test": random positions in the test range (case 2).
-Layout random_layout(const std::string& positions, std::mt19937_64& rng) {
-  if (positions == "test") return random_test_layout(rng);
-  const std::vector<Arrangement> unseen = held_out_arrangements();
-  return layout_at_slots(unseen[std::uniform_int_distribution<size_t>(0, unseen.size() - 1)(rng)]);
 }
 
 void render(const RenderArgs& a) {
@@ -94,9 +100,7 @@ void specs(const SpecArgs& a) {
   std::vector<EpisodeSpec> out;
   for (int i = 0; i < a.count; ++i) {
     EpisodeSpec s;
-    std::array<CubeColour, kCubes> order = kAllColours;
-    std::shuffle(order.begin(), order.end(), rng);
-    s.goal = {task, order[0], task == Task::Stack ? order[1] : order[0]};
+    s.goal = random_goal(task, rng);
     s.layout = random_layout(a.positions, rng);
     s.instruction = canonical_instruction(s.goal);
     s.seed = rng();
@@ -148,6 +152,30 @@ void run(const RunArgs& a) {
   const double n = static_cast<double>(episodes.size());
   std::cout << successes << " of " << episodes.size() << " succeeded; per control step "
             << physics / n << " ms physics, " << render / n << " ms rendering\n";
+}
+
+void eval(const EvalArgs& a) {
+  const std::vector<EpisodeSpec> episodes =
+      a.spec.empty() ? table_ii_episodes(a.table) : load_episode_specs(a.spec);
+  EvalOptions options;
+  options.out = a.out;
+  options.conditions = parse_conditions(a.conditions, a.er_iterations);
+  options.resume = a.resume;
+  options.info = {a.http.server, 0, a.table.seed, !a.spec.empty()};
+  check_server_ready(a.http);
+  Scene scene(scene_path);
+  Renderer renderer(scene.model());
+  const EvalReport report = run_evaluation(
+      episodes, options, scene, renderer,
+      [&](const Condition& c) {
+        HttpPolicyOptions http = a.http;
+        http.er_iterations = c.er_iterations;
+        return std::make_unique<HttpPolicy>(http);
+      },
+      std::cerr);
+  std::cerr << "ran " << report.ran << " and kept " << report.kept << " episode results in "
+            << a.out << "\n";
+  std::cout << report.table;
 }
 
 void collect(const CollectOptions& o, const std::string& out) {
@@ -204,6 +232,14 @@ void masks(const MasksArgs& a) {
   }
 }
 
+void trace(const std::string& spec, const std::string& video_size, TraceOptions o) {
+  if (!video_size.empty()) std::tie(o.video_width, o.video_height) = parse_video_size(video_size);
+  Scene scene(scene_path);
+  Renderer renderer(scene.model());
+  trace_episodes(load_episode_specs(spec), o, scene, renderer,
+                 [](const std::string& line) { std::cout << line << std::endl; });
+}
+
 int run_cli(int argc, char** argv) {
   CLI::App app{"slv-sim: the simulated Panda, its tasks and episodes"};
   app.require_subcommand(1);
@@ -251,6 +287,33 @@ int run_cli(int argc, char** argv) {
   u->add_flag("--sheets", run_args.sheets, "also write a contact sheet PNG per episode")
       ->excludes("--no-images");
 
+  EvalArgs eval_args;
+  CLI::App* e = app.add_subcommand(
+      "eval", "Table II through slv-server: each episode without and with the error regression");
+  e->add_option("--server", eval_args.http.server, "slv-server's URL")->envname("SLV_SERVER");
+  e->add_option("--out", eval_args.out,
+                "folder for spec.json, episodes/<condition>/<id>.json, summary.json, table.md");
+  CLI::Option* spec_option =
+      e->add_option("--spec", eval_args.spec,
+                    "run these episodes instead of Table II's (case from the id, evaluation.h)")
+          ->check(CLI::ExistingFile);
+  e->add_option("--seed", eval_args.table.seed, "draws Table II's episodes")->excludes(spec_option);
+  e->add_option("--episodes", eval_args.table.episodes, "per task and case")
+      ->check(CLI::Range(1, 1000))
+      ->excludes(spec_option);
+  e->add_option("--step-limit", eval_args.table.step_limit, "control steps per episode")
+      ->check(CLI::Range(1, kMaxStepLimit))
+      ->excludes(spec_option);
+  e->add_option("--conditions", eval_args.conditions, "no-er, er or both, comma-separated");
+  e->add_option("--er-iterations", eval_args.er_iterations,
+                "error regression iterations with ER (default: the model's)")
+      ->check(CLI::Range(1, 100));
+  e->add_flag("--resume", eval_args.resume,
+              "keep the results already in --out for the same episode and condition");
+  e->add_flag("--stateless", eval_args.http.stateless,
+              "use /v1/regress and /v1/step instead of a session");
+  e->add_option("--api-key", eval_args.http.api_key)->envname("SLV_API_KEY");
+
   CollectOptions collect_options;
   std::string collect_out = "data/demonstrations";
   CLI::App* c = app.add_subcommand("collect", "record the demonstration dataset with the expert");
@@ -277,13 +340,27 @@ int run_cli(int argc, char** argv) {
   m->add_option("--scale", masks_args.scale, "pixel size")->check(CLI::Range(1, 16));
   m->add_option("--out", masks_args.out, "PNG file");
 
+  TraceOptions trace_options;
+  std::string trace_spec, video_size;
+  CLI::App* t =
+      app.add_subcommand("trace", "run episodes with the model in process and write traces");
+  t->add_option("--model", trace_options.model, "model bundle folder")->required();
+  t->add_option("--spec", trace_spec, "episode spec JSON")->required();
+  t->add_option("--out", trace_options.out, "folder for one trace folder per episode")->required();
+  t->add_option("--er-iterations", trace_options.er_iterations,
+                "error regression iterations (default: the model's; 0: none)")
+      ->check(CLI::Range(0, 100));
+  t->add_option("--video-size", video_size, "also keep the video camera's frames, WxH");
+
   CLI11_PARSE(app, argc, argv);
   if (*r) render(render_args);
   if (*s) specs(spec_args);
   if (*u) run(run_args);
+  if (*e) eval(eval_args);
   if (*c) collect(collect_options, collect_out);
   if (*w) show(show_args);
   if (*m) masks(masks_args);
+  if (*t) trace(trace_spec, video_size, trace_options);
   return 0;
 }
 

@@ -1,7 +1,8 @@
 // The server's engine on a small random model: the error regression returns what the API
 // promises (SLV, a loss per iteration, points in pixels, a decoded instruction), steps carry the
-// LSTM state exactly as one uninterrupted run does, images of any size and client masks are
-// taken, and requests that do not fit the model are refused with a message.
+// LSTM state exactly as one uninterrupted run does (a traced step too, which also reports the
+// transformer's attention), images of any size and client masks are taken, and requests that do
+// not fit the model are refused with a message.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -101,6 +102,22 @@ TEST(Engine, StepsThroughTheStateGiveTheSameTargetsAsOneUninterruptedRun) {
       joints[size_t(k)] = targets[size_t(t)][size_t(k)];
     }
   }
+}
+
+TEST(Engine, ATracedStepReportsTheAttentionPerLayerAndIsTheSameStep) {
+  Engine engine(small_bundle());
+  const RegressResult r = engine.regress(regress_request());
+  EpisodeState plain = r.state, traced = r.state;
+  const StepRequest request{scene(64, 64), {0.1, -0.2, 0.3, 0.02}, std::nullopt};
+  StepTrace trace;
+  const StepResult a = engine.step(plain, request);
+  const StepResult b = engine.step(traced, request, &trace);
+  EXPECT_EQ(a.joint_targets, b.joint_targets);
+  EXPECT_EQ(plain.lstm_h, traced.lstm_h);
+  ASSERT_EQ(trace.attention.size(), 1u);  // small_bundle: 1 layer of 2 heads, 7 tokens
+  ASSERT_EQ(trace.attention[0].shape, (Shape{2, 7, 7}));
+  for (Index row = 0; row < 14; ++row)
+    EXPECT_NEAR(trace.attention[0].data.segment(row * 7, 7).sum(), 1.0f, 1e-5f);
 }
 
 TEST(Engine, TakesImagesOfAnySizeAndClientMasks) {

@@ -13,6 +13,7 @@
 #include "bundle/bundle.h"
 #include "http_policy.h"
 #include "runner.h"
+#include "sim/served_sim_model.h"
 #include "text/paraphrase.h"
 // Last: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
 #include "server/server_process.h"
@@ -23,29 +24,13 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-// The default SATrRNN (64x64 images, 7 arm joints + gripper) with a small RWKV, random weights.
-void write_bundle(const std::string& dir) {
-  BundleInfo info;
-  info.config.rwkv = RwkvConfig{2, 32, 400, 64};
-  info.normalisation.joint_min.assign(kJointLower.begin(), kJointLower.end());
-  info.normalisation.joint_max.assign(kJointUpper.begin(), kJointUpper.end());
-  info.er.iterations = 3;
-  std::vector<std::string> corpus;
-  for (const InstructionMeaning& m : all_meanings())
-    for (const Paraphrase& p : generate_paraphrases(m, ParaphraseSplit::Train))
-      corpus.push_back(p.text);
-  Rng rng(4);
-  JointModel model(info.config, rng);
-  save_bundle(dir, model, Tokenizer::train(corpus, 400, {"<|endoftext|>"}), info, DType::F32);
-}
-
 class HttpPolicyEpisodes : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     // CTest runs each test as a process of its own, in parallel: each needs its own folder.
     dir_ = testing::TempDir() + "/slv_http_policy_" + std::to_string(getpid());
     fs::remove_all(dir_);
-    write_bundle(dir_ + "/bundle");
+    write_sim_bundle(dir_ + "/bundle");
     server_ = std::make_unique<server::ServerProcess>(dir_ + "/bundle", dir_ + "/server.log");
     ASSERT_TRUE(server_->wait_ready());
   }

@@ -1,6 +1,7 @@
 // The joint model: Table I's shapes and sizes, the training losses, the
-// agreement of the training path with the control step, and which
-// parameters receive gradients.
+// agreement of the training path with the control step, which parameters
+// receive gradients, and the transformer's attention weights reported for
+// analysis.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -155,6 +156,78 @@ TEST(JointModel, PaddedFramesDoNotChangeTheLosses) {
   EXPECT_EQ(before.joint.value().data[0], after.joint.value().data[0]);
   EXPECT_EQ(before.image.value().data[0], after.image.value().data[0]);
   EXPECT_EQ(before.point.value().data[0], after.point.value().data[0]);
+}
+
+// A tiny layer (width 4, two heads of width 2, three tokens): the reported
+// weights are softmax(q k^T / sqrt(2)) per head, computed here by hand in
+// double from the layer's own projection, and reporting them changes nothing.
+TEST(TransformerLayer, ReportsTheSoftmaxWeightsOfItsSelfAttention) {
+  constexpr Index kBatch = 2, kTokens = 3, kWidth = 4, kHead = 2;
+  Rng rng(7);
+  ParameterStore store;
+  nn::TransformerLayer layer(store, "t", kWidth, 2, 8, 0.3f, rng);
+  layer.attention.b_qkv.mutable_value() = uniform({3 * kWidth}, -0.5f, 0.5f, rng);
+  const Var x(uniform({kBatch, kTokens, kWidth}, -1.0f, 1.0f, rng));
+
+  Tensor probabilities;
+  const Var reported = layer.forward(x, &probabilities);
+  ASSERT_EQ(probabilities.shape, (Shape{kBatch, 2, kTokens, kTokens}));
+  EXPECT_TRUE((reported.value().data == layer.forward(x).value().data).all());
+
+  const Tensor& w = layer.attention.w_qkv.value();  // [3D, D]: q, k, v rows
+  const Tensor& b = layer.attention.b_qkv.value();
+  const auto project = [&](Index n, Index t, Index row) {  // row of x W^T + b
+    double v = b.data[row];
+    for (Index i = 0; i < kWidth; ++i)
+      v += double(w.data[row * kWidth + i]) * x.value().data[(n * kTokens + t) * kWidth + i];
+    return v;
+  };
+  for (Index n = 0; n < kBatch; ++n) {
+    for (Index h = 0; h < 2; ++h) {
+      for (Index i = 0; i < kTokens; ++i) {
+        std::vector<double> scores(kTokens);
+        double total = 0, reported_total = 0;
+        for (Index j = 0; j < kTokens; ++j) {
+          for (Index c = 0; c < kHead; ++c)
+            scores[j] += project(n, i, h * kHead + c) * project(n, j, kWidth + h * kHead + c);
+          scores[j] = std::exp(scores[j] / std::sqrt(double(kHead)));
+          total += scores[j];
+        }
+        for (Index j = 0; j < kTokens; ++j) {
+          const float p = probabilities.data[((n * 2 + h) * kTokens + i) * kTokens + j];
+          EXPECT_NEAR(p, scores[j] / total, 1e-6) << n << " " << h << " " << i << " " << j;
+          reported_total += p;
+        }
+        EXPECT_NEAR(reported_total, 1.0, 1e-6);
+      }
+    }
+  }
+}
+
+// The control step reports each of the four layers' weights over the 7 tokens
+// (joints, then the 6 points), rows summing to 1, and predicts the same as
+// without them.
+TEST(JointModel, StepReportsTheTransformersAttentionWithoutChangingItsOutput) {
+  const JointConfig c = small_joint_config();
+  Rng rng(3);
+  JointModel model(c, rng);
+  const Var image(random_frames({2, 3, 64, 64}, rng)), joints(random_frames({2, 8}, rng));
+  const Var slv(uniform({2, 5}, -1.0f, 1.0f, rng));
+  auto plain_state = model.satrrnn().initial_state(2), traced_state = plain_state;
+  std::vector<Tensor> attention;
+  const StepOutput plain = model.step(image, image, image, joints, slv, plain_state, false);
+  const StepOutput traced =
+      model.step(image, image, image, joints, slv, traced_state, false, &attention);
+  EXPECT_TRUE((plain.joints.value().data == traced.joints.value().data).all());
+  EXPECT_TRUE((plain.points.value().data == traced.points.value().data).all());
+  EXPECT_TRUE((plain_state[2].h.value().data == traced_state[2].h.value().data).all());
+  ASSERT_EQ(attention.size(), size_t(c.satrrnn.transformer_layers));
+  for (const Tensor& layer : attention) {
+    ASSERT_EQ(layer.shape, (Shape{2, 4, 7, 7}));
+    const Eigen::ArrayXf rows = layer.matrix(2 * 4 * 7, 7).rowwise().sum().array();
+    EXPECT_LT((rows - 1.0f).abs().maxCoeff(), 1e-5f);
+    EXPECT_GE(layer.data.minCoeff(), 0.0f);
+  }
 }
 
 }  // namespace

@@ -1,0 +1,16 @@
+#!/bin/sh
+# The main job from a fresh checkout: installs the dependencies, builds slv-server in Release
+# (build/) and serves the shipped model, models/default, on port 8080 of this machine.
+#
+#   scripts/serve.sh                  http://127.0.0.1:8080
+#   SLV_HOST=0.0.0.0 scripts/serve.sh  on every interface
+#
+# Any further arguments go to slv-server (slv-server --help lists them); SIGINT or SIGTERM
+# drains and stops it.
+set -eu
+cd "$(dirname "$0")/.."
+
+scripts/install-deps.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j "$(nproc)" --target slv-server
+exec build/server/slv-server --model models/default --port 8080 "$@"

@@ -1,0 +1,61 @@
+#include "local_policy.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "server/service.h"
+
+namespace slv::sim {
+
+LocalPolicy::LocalPolicy(const std::string& bundle_dir, LocalPolicyOptions options)
+    : options_(options), engine_(std::make_unique<server::Engine>(load_bundle(bundle_dir))) {
+  if (engine_->joints() != kJoints)
+    throw BundleError(bundle_dir + ": the model has " + std::to_string(engine_->joints()) +
+                      " joints, the simulator " + std::to_string(kJoints));
+}
+
+void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
+  server::RegressRequest request;
+  request.instruction = spec.instruction;
+  request.image = *first.image;
+  request.joints.assign(first.joints.begin(), first.joints.end());
+  request.er = engine_->info().er;
+  if (options_.er_iterations >= 0) request.er.iterations = options_.er_iterations;
+  regression_ = engine_->regress(request);
+  state_ = regression_.state;
+  steps_.clear();
+  step_ms_.clear();
+}
+
+Joints LocalPolicy::act(const Observation& now) {
+  const server::StepRequest request{*now.image, {now.joints.begin(), now.joints.end()}, {}};
+  TracedStep traced;
+  traced.result = engine_->step(state_, request, options_.trace ? &traced.internals : nullptr);
+  step_ms_.push_back(traced.result.ms);
+  Joints out;
+  std::copy_n(traced.result.joint_targets.begin(), kJoints, out.begin());
+  if (options_.trace) {
+    traced.joints = now.joints;
+    traced.lstm_h = state_.lstm_h.back();
+    steps_.push_back(std::move(traced));
+  }
+  return out;
+}
+
+nlohmann::json LocalPolicy::report() const {
+  // Through text and back as the server sends it, so that a decoded instruction that is not valid
+  // UTF-8 (a model can decode any bytes) reads as HttpPolicy would see it, with U+FFFD.
+  const nlohmann::json regression =
+      nlohmann::json::parse(server::regression_json(regression_, engine_->model_version())
+                                .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  nlohmann::json r = {{"regression", regression}};
+  if (!step_ms_.empty()) {
+    std::vector<double> sorted = step_ms_;
+    std::sort(sorted.begin(), sorted.end());
+    r["step_ms"] = {
+        {"median", sorted[sorted.size() / 2]}, {"max", sorted.back()}, {"steps", sorted.size()}};
+  }
+  return r;
+}
+
+}  // namespace slv::sim

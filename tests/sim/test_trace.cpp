@@ -1,0 +1,253 @@
+// Traces of in-process episodes with a random model of the default architecture: LocalPolicy
+// drives episodes with the server's engine (tracing changes no step), `slv-sim trace` writes a
+// well-formed trace.json (every step with the LSTM's top layer and the attention of every layer
+// and head) and the frames of both cameras, and scripts/report.py turns the traces, a small
+// evaluation folder and the training SLVs into the report's PNGs and GIFs.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "local_policy.h"
+#include "runner.h"
+#include "sim/served_sim_model.h"
+#include "trace.h"
+
+namespace slv::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+constexpr int kSteps = 8, kErIterations = 2;
+
+EpisodeSpec spec(Task task) {
+  EpisodeSpec s;
+  s.goal = {task, CubeColour::Red, task == Task::Stack ? CubeColour::Blue : CubeColour::Red};
+  s.layout = layout_at_slots(held_out_arrangements()[7]);
+  s.instruction = canonical_instruction(s.goal);
+  s.step_limit = kSteps;
+  s.id = std::string(task_name(task)) + "-0";
+  return s;
+}
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// Runs a command line, its output into `log`; the exit status.
+int run(const std::string& command, const fs::path& log) {
+  const int status = std::system((command + " > " + log.string() + " 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+class Traces : public testing::Test {
+ protected:
+  // CTest runs each test as a process of its own, in parallel: each needs its own folder.
+  static void SetUpTestSuite() {
+    dir_ = testing::TempDir() + "/slv_trace_" + std::to_string(getpid());
+    fs::remove_all(dir_);
+    write_sim_bundle(dir_ / "bundle");
+    std::ofstream(dir_ / "spec.json") << episode_specs_json({spec(Task::Lift), spec(Task::Stack)});
+    status_ =
+        run(std::string(SLV_SIM_EXE) + " trace --model " + (dir_ / "bundle").string() + " --spec " +
+                (dir_ / "spec.json").string() + " --out " + (dir_ / "traces").string() +
+                " --er-iterations " + std::to_string(kErIterations) + " --video-size 160x120",
+            dir_ / "trace.log");
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  void SetUp() override { ASSERT_EQ(status_, 0) << read(dir_ / "trace.log"); }
+
+  static inline fs::path dir_;
+  static inline int status_ = -1;
+};
+
+TEST_F(Traces, TraceJsonHoldsEveryStepWithTheLstmAndTheAttentionOfEveryLayerAndHead) {
+  for (const char* id : {"lift-0", "stack-0"}) {
+    SCOPED_TRACE(id);
+    const json t = json::parse(read(dir_ / "traces" / id / "trace.json"));
+    EXPECT_EQ(t["format"], "slv-trace");
+    EXPECT_EQ(t["episode"]["id"], id);
+    EXPECT_TRUE(t["success"].is_boolean());
+    EXPECT_EQ(t["regression"]["slv"].size(), 5u);
+    EXPECT_EQ(t["regression"]["er"]["loss"].size(), size_t(kErIterations + 1));
+    EXPECT_TRUE(t["regression"]["decoded_instruction"].is_string());
+    EXPECT_EQ(t["model"]["tokens"], json({"ja", "pt1", "pt2", "pt3", "pt4", "pt5", "pt6"}));
+    const int steps = int(t["steps"].size());
+    ASSERT_EQ(steps, kSteps);  // random weights do not finish a task early
+    for (int i = 0; i < steps; ++i) {
+      const json& s = t["steps"][size_t(i)];
+      EXPECT_EQ(s["step"], i);
+      EXPECT_EQ(s["joints"].size(), 8u);
+      EXPECT_EQ(s["joint_targets"].size(), 8u);
+      EXPECT_EQ(s["encoded_points"].size(), 6u);
+      EXPECT_EQ(s["predicted_points"].size(), 6u);
+      EXPECT_EQ(s["lstm_top_h"].size(), 100u);  // the LSTM's hidden size
+      ASSERT_EQ(s["attention"].size(), 4u);     // layers
+      for (const json& layer : s["attention"]) {
+        ASSERT_EQ(layer.size(), 4u);  // heads
+        for (const json& head : layer) {
+          ASSERT_EQ(head.size(), 7u);
+          for (const json& row : head) {
+            ASSERT_EQ(row.size(), 7u);
+            double total = 0;
+            for (const json& p : row) total += p.get<double>();
+            EXPECT_NEAR(total, 1.0, 1e-5);
+          }
+        }
+      }
+    }
+    // The measured joints of step 0 are the robot's home, the targets the model's answer.
+    EXPECT_NE(t["steps"][0]["joints"], t["steps"][0]["joint_targets"]);
+    // Frames: one per step and the one after the last, from both cameras.
+    EXPECT_EQ(t["frames"]["count"], steps + 1);
+    EXPECT_EQ(t["frames"]["video_size"], json({160, 120}));
+    for (int f = 0; f <= steps; ++f) {
+      char name[16];
+      std::snprintf(name, sizeof name, "%04d.png", f);
+      const Image frame = read_image((dir_ / "traces" / id / "frames" / name).string());
+      EXPECT_EQ(frame.width, 64);
+      EXPECT_EQ(frame.height, 64);
+      const Image video = read_image((dir_ / "traces" / id / "video" / name).string());
+      EXPECT_EQ(video.width, 160);
+      EXPECT_EQ(video.height, 120);
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "traces" / id / "frames" / "0009.png"));
+  }
+}
+
+TEST_F(Traces, LocalPolicyStepsTheSameWithAndWithoutTracingAndWithoutRegression) {
+  Scene scene;
+  Renderer renderer(scene.model());
+  LocalPolicyOptions options;
+  options.er_iterations = 0;
+  LocalPolicy plain((dir_ / "bundle").string(), options);
+  options.trace = true;
+  LocalPolicy traced((dir_ / "bundle").string(), options);
+  const EpisodeResult a = run_episode(scene, renderer, plain, spec(Task::Roll));
+  const EpisodeResult b = run_episode(scene, renderer, traced, spec(Task::Roll));
+  EXPECT_EQ(a.joints, b.joints);
+  EXPECT_TRUE(plain.steps().empty());
+  ASSERT_EQ(traced.steps().size(), size_t(kSteps));
+  EXPECT_EQ(traced.steps()[3].joints, b.joints[3]);
+  // No regression: the SLV stays zero and the loss is reported once, at zero.
+  const json report = plain.report();
+  EXPECT_EQ(report["regression"]["slv"], json(std::vector<float>(5, 0.0f)));
+  EXPECT_EQ(report["regression"]["er"]["loss"].size(), 1u);
+  EXPECT_EQ(report["step_ms"]["steps"], kSteps);
+}
+
+TEST_F(Traces, ABadVideoSizeOrBundleIsAClearError) {
+  const std::string trace = std::string(SLV_SIM_EXE) + " trace --spec " +
+                            (dir_ / "spec.json").string() + " --out " + (dir_ / "bad").string();
+  EXPECT_EQ(run(trace + " --model " + (dir_ / "bundle").string() + " --video-size 160", dir_ / "a"),
+            1);
+  EXPECT_NE(read(dir_ / "a").find("--video-size must be WIDTHxHEIGHT"), std::string::npos)
+      << read(dir_ / "a");
+  EXPECT_EQ(run(trace + " --model " + (dir_ / "missing").string(), dir_ / "b"), 1);
+  EXPECT_NE(read(dir_ / "b").find("missing"), std::string::npos) << read(dir_ / "b");
+}
+
+// ---- scripts/report.py --------------------------------------------------------------------
+
+// Debian's python3 as CMake found it, or SLV_REPORT_PYTHON.
+std::string python() {
+  const char* chosen = std::getenv("SLV_REPORT_PYTHON");
+  return chosen && *chosen ? chosen : SLV_PYTHON3;
+}
+
+bool has_plotting(const fs::path& log) {
+  return run(python() + " -c 'import matplotlib, numpy, PIL'", log) == 0;
+}
+
+// An evaluation folder as `slv-sim eval` writes it: episodes/er/<id>.json, one with the fields
+// of the evaluation (slv, er_loss) and one with only the policy's report, as `slv-sim run` has.
+void write_evaluation(const fs::path& dir) {
+  fs::create_directories(dir / "episodes" / "er");
+  fs::create_directories(dir / "episodes" / "no-er");
+  const std::vector<std::pair<Task, std::vector<float>>> found = {
+      {Task::Lift, {0.5f, 0.1f, -0.2f, 0.0f, 0.3f}},
+      {Task::Roll, {-0.4f, 0.2f, 0.1f, 0.2f, -0.1f}},
+      {Task::Stack, {0.1f, -0.5f, 0.3f, -0.2f, 0.0f}}};
+  for (size_t i = 0; i < found.size(); ++i) {
+    const EpisodeSpec s = spec(found[i].first);
+    const std::vector<float> losses = {2.0f, 1.5f, 1.1f, 0.9f};
+    json result = {{"episode", episode_spec_json(s)}, {"success", i != 1}, {"steps", 40}};
+    if (i == 0) {
+      result["slv"] = found[i].second;
+      result["er_loss"] = losses;
+      result["condition"] = "er";
+    } else {
+      result["policy"] = {{"regression", {{"slv", found[i].second}, {"er", {{"loss", losses}}}}}};
+    }
+    std::ofstream(dir / "episodes" / "er" / (s.id + ".json")) << result.dump(1);
+  }
+}
+
+void write_training_slvs(const fs::path& bundle) {
+  json sequences = json::array();
+  int n = 0;
+  for (const char* task : {"lift", "roll", "stack"}) {
+    for (const char* cube : {"red", "green", "blue"}) {
+      const float t = float(n++);
+      sequences.push_back({{"id", std::string(task) + "-" + std::to_string(n)},
+                           {"task", task},
+                           {"cube", cube},
+                           {"base", std::string(task) == "stack" ? "green" : ""},
+                           {"instruction", "a sentence"},
+                           {"slv", {0.1f * t, -0.05f * t, 0.3f, 0.02f * t * t, 0.01f}}});
+    }
+  }
+  std::ofstream(bundle / "training_slvs.json")
+      << json({{"format", "slv-training-slvs"}, {"version", 1}, {"sequences", sequences}});
+}
+
+std::string report_command(const fs::path& dir, const fs::path& eval, const fs::path& out) {
+  return python() + " " + SLV_SOURCE_DIR + "/scripts/report.py --model " +
+         (dir / "bundle").string() + " --eval " + eval.string() + " --trace " +
+         (dir / "traces").string() + " --out " + out.string();
+}
+
+TEST_F(Traces, TheReportWritesEveryFigureAsAPngAndAGifPerEpisode) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log"))
+      << "python3-matplotlib (with python3-numpy, python3-pil) is not installed for " << python()
+      << ": scripts/install-deps.sh installs it";
+  write_evaluation(dir_ / "eval");
+  write_training_slvs(dir_ / "bundle");
+  const fs::path out = dir_ / "report";
+  ASSERT_EQ(run(report_command(dir_, dir_ / "eval", out), dir_ / "report.log"), 0)
+      << read(dir_ / "report.log");
+  for (const char* png :
+       {"fig5_frames.png", "fig8_lstm_pca.png", "fig9_slv_pca.png", "fig10_attention.png"}) {
+    const std::string bytes = read(out / png);
+    EXPECT_GT(bytes.size(), 1000u) << png;
+    EXPECT_EQ(bytes.substr(0, 8), "\x89PNG\r\n\x1a\n") << png;
+  }
+  for (const char* gif : {"episode_lift-0.gif", "episode_stack-0.gif"})
+    EXPECT_EQ(read(out / gif).substr(0, 6), "GIF89a") << gif;
+  // The same inputs give the same images.
+  ASSERT_EQ(run(report_command(dir_, dir_ / "eval", dir_ / "again"), dir_ / "r2.log"), 0)
+      << read(dir_ / "r2.log");
+  for (const char* png : {"fig9_slv_pca.png", "fig10_attention.png"})
+    EXPECT_EQ(read(out / png), read(dir_ / "again" / png)) << png;
+}
+
+TEST_F(Traces, TheReportNamesAMissingOrMalformedInput) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log"))
+      << "python3-matplotlib is not installed for " << python();
+  fs::create_directories(dir_ / "empty_eval");
+  EXPECT_NE(run(report_command(dir_, dir_ / "nowhere", dir_ / "r"), dir_ / "m.log"), 0);
+  EXPECT_NE(read(dir_ / "m.log").find("nowhere"), std::string::npos) << read(dir_ / "m.log");
+  EXPECT_EQ(read(dir_ / "m.log").find("Traceback"), std::string::npos) << read(dir_ / "m.log");
+  std::ofstream(dir_ / "bundle" / "training_slvs.json") << "{\"format\": \"something else\"}";
+  EXPECT_NE(run(report_command(dir_, dir_ / "empty_eval", dir_ / "r"), dir_ / "n.log"), 0);
+  EXPECT_NE(read(dir_ / "n.log").find("training_slvs.json"), std::string::npos)
+      << read(dir_ / "n.log");
+  EXPECT_EQ(read(dir_ / "n.log").find("Traceback"), std::string::npos) << read(dir_ / "n.log");
+}
+
+}  // namespace
+}  // namespace slv::sim
