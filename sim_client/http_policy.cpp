@@ -129,12 +129,7 @@ Joints HttpPolicy::act(const Observation& now) {
 
 json HttpPolicy::report() const {
   json r = {{"regression", regression_}, {"stateless", options_.stateless}, {"retries", retried_}};
-  if (!step_ms_.empty()) {
-    std::vector<double> sorted = step_ms_;
-    std::sort(sorted.begin(), sorted.end());
-    r["step_round_trip_ms"] = {
-        {"median", sorted[sorted.size() / 2]}, {"max", sorted.back()}, {"steps", sorted.size()}};
-  }
+  if (!step_ms_.empty()) r["step_round_trip_ms"] = step_times_json(step_ms_);
   return r;
 }
 

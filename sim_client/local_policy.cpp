@@ -49,12 +49,7 @@ nlohmann::json LocalPolicy::report() const {
       nlohmann::json::parse(server::regression_json(regression_, engine_->model_version())
                                 .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   nlohmann::json r = {{"regression", regression}};
-  if (!step_ms_.empty()) {
-    std::vector<double> sorted = step_ms_;
-    std::sort(sorted.begin(), sorted.end());
-    r["step_ms"] = {
-        {"median", sorted[sorted.size() / 2]}, {"max", sorted.back()}, {"steps", sorted.size()}};
-  }
+  if (!step_ms_.empty()) r["step_ms"] = step_times_json(step_ms_);
   return r;
 }
 

@@ -5,8 +5,10 @@
 // policy (the HTTP client of the server) uses only the image and the joints.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "demonstrator.h"
 #include "episode_spec.h"
@@ -31,6 +33,13 @@ class Policy {
   // the error regression's losses); empty by default.
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
 };
+
+// The median, the largest and the count of per-step times (ms), as policies report them.
+inline nlohmann::json step_times_json(std::vector<double> ms) {
+  if (ms.empty()) return nullptr;
+  std::sort(ms.begin(), ms.end());
+  return {{"median", ms[ms.size() / 2]}, {"max", ms.back()}, {"steps", ms.size()}};
+}
 
 // The scripted demonstrator as a policy (`--policy expert`).
 class ExpertPolicy : public Policy {
