@@ -73,6 +73,7 @@ struct JointArgs {
   std::vector<float> joint_max{2.8973f, 1.7628f, 2.8973f, -0.0698f,
                                2.8973f, 3.7525f, 2.8973f, 0.04f};
   std::string dtype = "f32";
+  ErOptions er;  // the bundle's defaults for serving
   Schedule schedule{"joint", 100, 10, false};
 };
 
@@ -169,7 +170,8 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << ", joints " << a.options.joint_noise << "\n- batches of similar length, jitter "
        << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
        << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
-       << outcome.seconds << " s\n";
+       << outcome.seconds << " s\n- error regression defaults: " << a.er.iterations
+       << " iterations, learning rate " << a.er.learning_rate << "\n";
   if (!outcome.last.empty()) {
     std::ostringstream head, rule, values;
     for (const auto& [name, value] : outcome.last) {
@@ -257,7 +259,7 @@ void run_joint(const JointArgs& a, const Common& common) {
     masks = mask_options_json(parse_mask_options(
         nlohmann::json::parse(read_file_bytes(stamp.string())).at("mask_options")));
   }
-  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, ErOptions{}, masks,
+  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, a.er, masks,
                         model_card(a, common, config, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
@@ -411,6 +413,14 @@ int main(int argc, char** argv) {
                     "Per-joint lower bounds the dataset was normalised with, kept in the bundle "
                     "(default: the Panda's arm limits in rad, then the finger opening in m)");
   joint->add_option("--joint-max", joint_args.joint_max, "Per-joint upper bounds, likewise");
+  joint
+      ->add_option("--er-iterations", joint_args.er.iterations,
+                   "The bundle's default error regression iterations")
+      ->check(CLI::Range(0, 100));
+  joint
+      ->add_option("--er-lr", joint_args.er.learning_rate,
+                   "The bundle's default error regression learning rate")
+      ->check(CLI::Range(0.0, 1.0));
   joint->add_option("--dtype", joint_args.dtype, "Weights of the bundle")
       ->check(CLI::IsMember({"f32", "f16"}));
   add_schedule(joint, joint_args.schedule)

@@ -109,7 +109,7 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
     EXPECT_TRUE(lm[1].contains(key)) << key;
   EXPECT_EQ(lm[1]["epoch"], 2);
 
-  ASSERT_EQ(run(joint("joint", 2)), 0) << err_;
+  ASSERT_EQ(run(joint("joint", 2, "--er-iterations 7 --er-lr 0.2")), 0) << err_;
   // Not a terminal: one progress line per epoch with every term and the ETA.
   EXPECT_THAT(err_, HasSubstr("epoch 2/2  total "));
   EXPECT_THAT(err_, HasSubstr(" language "));
@@ -139,6 +139,10 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   const json masks = json::parse(read(dir_ / "joint/bundle/config.json"))["mask_predictor"];
   EXPECT_EQ(masks["grow"], 2);
   EXPECT_EQ(masks["image_size"], 64);
+  // The error regression's serving defaults, as given.
+  const json er = json::parse(read(dir_ / "joint/bundle/config.json"))["er"];
+  EXPECT_EQ(er["iterations"], 7);
+  EXPECT_DOUBLE_EQ(er["learning_rate"].get<double>(), 0.2);
   const std::vector<json> log = log_lines(dir_ / "joint/log.jsonl");
   ASSERT_EQ(log.size(), 2u);
   for (size_t i = 0; i < log.size(); ++i) {
