@@ -19,13 +19,10 @@ std::string png_base64(const Image& image) {
   return base64_encode(png.data(), png.size());
 }
 
-// The measured joints within their ranges: fingers closed on nothing press past their travel by
-// a few millimetres (the joint limit is soft), which the server's range check would refuse.
-json joints_json(const Joints& j) {
-  std::vector<double> values(j.begin(), j.end());
-  for (size_t i = 0; i < values.size(); ++i)
-    values[i] = std::clamp(values[i], kJointLower[i], kJointUpper[i]);
-  return json(values);
+// Within the bounds, which the server's range check would otherwise refuse.
+json joints_json(const Joints& measured) {
+  const Joints j = within_joint_limits(measured);
+  return json(std::vector<double>(j.begin(), j.end()));
 }
 
 }  // namespace

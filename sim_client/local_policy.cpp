@@ -18,7 +18,8 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   server::RegressRequest request;
   request.instruction = spec.instruction;
   request.image = *first.image;
-  request.joints.assign(first.joints.begin(), first.joints.end());
+  const Joints joints = within_joint_limits(first.joints);  // as HttpPolicy sends them
+  request.joints.assign(joints.begin(), joints.end());
   request.er = engine_->info().er;
   if (options_.er_iterations >= 0) request.er.iterations = options_.er_iterations;
   regression_ = engine_->regress(request);
@@ -28,7 +29,8 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
 }
 
 Joints LocalPolicy::act(const Observation& now) {
-  const server::StepRequest request{*now.image, {now.joints.begin(), now.joints.end()}, {}};
+  const Joints joints = within_joint_limits(now.joints);
+  const server::StepRequest request{*now.image, {joints.begin(), joints.end()}, {}};
   TracedStep traced;
   traced.result = engine_->step(state_, request, options_.trace ? &traced.internals : nullptr);
   step_ms_.push_back(traced.result.ms);

@@ -10,6 +10,7 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <memory>
 #include <string>
@@ -33,6 +34,14 @@ constexpr double kGripperOpen = 0.04;   // m per finger
 constexpr Joints kJointLower = {-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973, 0.0};
 constexpr Joints kJointUpper = {2.8973, 1.7628, 2.8973, -0.0698,
                                 2.8973, 3.7525, 2.8973, kGripperOpen};
+
+// Measured joints clamped to those bounds: fingers closed on nothing press past their travel by a
+// few millimetres (the limit is soft), and a learned policy should see the joints as the model's
+// bounds describe them.
+inline Joints within_joint_limits(Joints j) {
+  for (size_t i = 0; i < j.size(); ++i) j[i] = std::clamp(j[i], kJointLower[i], kJointUpper[i]);
+  return j;
+}
 
 // The "home" keyframe's arm posture (Franka's ready pose: hand pointing down, TCP at
 // (0.5545, 0, 0.5211)).
