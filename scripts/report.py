@@ -16,7 +16,6 @@ python3-numpy and python3-pil; nothing is downloaded.
 """
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -111,6 +110,13 @@ def load_er_results(eval_dir):
     er = root / "episodes" / "er"
     files = sorted(er.rglob("*.json")) if er.is_dir() else sorted(root.glob("*.json"))
     out = []
+    # Only the episodes of the evaluation's spec.json: a folder reused with other episodes keeps
+    # the result files of the earlier ones.
+    spec = root / "spec.json"
+    if er.is_dir() and spec.is_file():
+        episodes = read_json(spec).get("episodes", [])
+        ids = {str(e.get("id")) for e in episodes if isinstance(e, dict)}
+        files = [p for p in files if p.stem in ids]
     for path in files:
         result = read_json(path)
         if not isinstance(result, dict) or not isinstance(result.get("episode"), dict):
@@ -324,14 +330,13 @@ def fig5_frames(traces, out, columns=8):
     fig, grid = plt.subplots(len(rows), columns, figsize=(1.35 * columns, 1.9 * len(rows) + 0.4),
                              squeeze=False)
     for r, t in enumerate(rows):
-        n = len(t["steps"])
-        every = max(1, math.ceil(n / columns))
+        shown = pick_steps(len(t["steps"]), columns)  # from the first step to the last
         for c in range(columns):
             ax = grid[r][c]
-            i = c * every
-            if i >= n:
+            if c >= len(shown):
                 ax.axis("off")
                 continue
+            i = shown[c]
             show_frame(ax, frame(t, i))
             draw_points(ax, t["steps"][i])
             ax.set_title(f"step {i}", fontsize=7)

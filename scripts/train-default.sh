@@ -26,9 +26,8 @@ vocab=512
 lm_epochs=4
 lm_layers=4
 lm_width=128
-# A joint epoch takes about 32 s on the 2-vCPU VM, so 600 epochs take about 5.3 h: more than
-# the few hours the default recipe should take. Length-sorted batches (less padding) and the
-# image loss on a subset of frames are the next measures.
+# A joint epoch takes 22-27 s on the 2-vCPU VM with batches of similar length (docs/training.md),
+# so 600 epochs take about 4 h.
 joint_epochs=600
 joint_batch=8
 joint_lr=0.001
@@ -39,6 +38,7 @@ joint_lr=0.001
 joint_slv_lr_scale=10
 if [ "${1:-}" = "--paper" ]; then
   joint_epochs=5000
+  joint_slv_lr_scale=1  # one learning rate for all, as in the paper
   work=${WORK:-data/pipeline-paper}
 fi
 

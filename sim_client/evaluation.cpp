@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "http_policy.h"
+#include "io/files.h"
 
 namespace slv::sim {
 namespace {
@@ -50,12 +51,14 @@ std::string clock_time(double seconds) {
 void write_file(const fs::path& path, const std::string& text) {
   // Written aside and renamed, so that an interrupted evaluation leaves no half file to resume.
   const fs::path partial = path.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + partial.string());
-  }
+  write_file_bytes(partial.string(), text.data(), text.size());
   fs::rename(partial, path);
+}
+
+// A server's error text can be any bytes (a proxy's page cut at 200 bytes, a decoded
+// instruction): invalid UTF-8 is written as U+FFFD rather than ending the evaluation.
+std::string json_text(const json& j) {
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
 }
 
 // The result file of a previous run for this episode and condition, if it fits them and
@@ -287,7 +290,7 @@ EvalReport run_evaluation(const std::vector<EpisodeSpec>& episodes, const EvalOp
     const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     json file = result_json(r);
     file.update(evaluation_fields(r, condition, seconds, error));
-    write_file(folders[i % n_conditions] / (spec.id + ".json"), file.dump(2) + "\n");
+    write_file(folders[i % n_conditions] / (spec.id + ".json"), json_text(file));
     outcomes[i] = outcome_of(file);
 
     seconds_run += seconds;
@@ -307,7 +310,7 @@ EvalReport run_evaluation(const std::vector<EpisodeSpec>& episodes, const EvalOp
   info.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   report.summary = summary_json(report.outcomes, info);
   report.table = table_markdown(report.outcomes);
-  write_file(out / "summary.json", report.summary.dump(2) + "\n");
+  write_file(out / "summary.json", json_text(report.summary));
   write_file(out / "table.md", report.table);
   return report;
 }

@@ -22,10 +22,12 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   request.joints.assign(joints.begin(), joints.end());
   request.er = engine_->info().er;
   if (options_.er_iterations >= 0) request.er.iterations = options_.er_iterations;
-  regression_ = engine_->regress(request);
-  state_ = regression_.state;
+  // Nothing of the previous episode survives a regression that fails.
+  regression_ = {};
   steps_.clear();
   step_ms_.clear();
+  regression_ = engine_->regress(request);
+  state_ = regression_.state;
 }
 
 Joints LocalPolicy::act(const Observation& now) {

@@ -23,7 +23,7 @@ struct LocalPolicyOptions {
 
 // One control step as the model saw and answered it.
 struct TracedStep {
-  Joints joints{};              // measured before the step: what the model was given
+  Joints joints{};              // measured before the step (the model gets them within bounds)
   server::StepResult result;    // joint targets, encoded and predicted points (pixels)
   std::vector<float> lstm_h;    // the LSTM's top layer after the step
   server::StepTrace internals;  // the transformer's attention, [heads, tokens, tokens] per layer

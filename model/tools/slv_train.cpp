@@ -263,8 +263,8 @@ void run_joint(const JointArgs& a, const Common& common) {
                         model_card(a, common, config, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
-  std::ofstream(fs::path(out) / kTrainingSlvsFile)
-      << training_slvs_json(a.data, data, trainer.slvs()).dump(1) << "\n";
+  const std::string slvs = training_slvs_json(a.data, data, trainer.slvs()).dump(1) + "\n";
+  write_file_bytes((fs::path(out) / kTrainingSlvsFile).string(), slvs.data(), slvs.size());
   std::cerr << "wrote the model bundle " << out << "\n";
 }
 

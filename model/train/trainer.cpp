@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "train/training_state.h"
@@ -36,6 +37,9 @@ void place(const Tensor& from, Tensor& into, Index row) {
 
 std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
                                                         int batch_size, double jitter, Rng& rng) {
+  if (batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+  if (!(jitter >= 0) || !std::isfinite(jitter))
+    throw std::invalid_argument("the length jitter must be a finite number >= 0");
   std::uniform_real_distribution<double> noise(-jitter, jitter);
   std::vector<std::pair<double, size_t>> keyed;
   for (size_t i = 0; i < lengths.size(); ++i)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <set>
 
@@ -128,6 +129,9 @@ TEST(LengthGroupedBatches, CoverEverySequenceOnceAndGroupSimilarLengths) {
     EXPECT_EQ(seen, std::vector<int>(lengths.size(), 1));
   }
   EXPECT_GT(compositions.size(), 4u);  // the jitter varies who shares a batch
+  EXPECT_THROW(length_grouped_batches(lengths, 0, 2.0, rng), std::invalid_argument);
+  EXPECT_THROW(length_grouped_batches(lengths, 3, -1.0, rng), std::invalid_argument);
+  EXPECT_THROW(length_grouped_batches(lengths, 3, std::nan(""), rng), std::invalid_argument);
 }
 
 }  // namespace
