@@ -37,12 +37,6 @@ HttpResponse empty(int status) {
   return r;
 }
 
-json points_json(const std::vector<Point>& points) {
-  json out = json::array();
-  for (const Point& p : points) out.push_back({p.x, p.y});
-  return out;
-}
-
 json step_json(const StepResult& s) {
   return {{"joint_targets", s.joint_targets},
           {"predicted_points", points_json(s.predicted_points)},
@@ -64,6 +58,12 @@ bool is_session_id(const std::string& id) {
 }
 
 }  // namespace
+
+json points_json(const std::vector<Point>& points) {
+  json out = json::array();
+  for (const Point& p : points) out.push_back({p.x, p.y});
+  return out;
+}
 
 json regression_json(const RegressResult& r, const std::string& model_version) {
   return {{"slv", r.state.slv},

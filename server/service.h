@@ -50,6 +50,9 @@ struct HttpResponse {
   std::vector<std::pair<std::string, std::string>> headers;
 };
 
+// Points as the API writes them: [[x, y], ...] in pixels.
+nlohmann::json points_json(const std::vector<Point>& points);
+
 // The body of a regression's answer (POST /v1/sessions and /v1/regress, before the session id or
 // the state is added): SLV, ER losses, attention points, decoded instruction, masks, timings.
 nlohmann::json regression_json(const RegressResult& result, const std::string& model_version);

@@ -19,8 +19,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr Task kTasks[] = {Task::Lift, Task::Roll, Task::Stack};
-
 std::string padded(int i, int width) {
   std::string s = std::to_string(i);
   return std::string(size_t(std::max(0, width - int(s.size()))), '0') + s;

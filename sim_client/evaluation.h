@@ -57,6 +57,9 @@ namespace slv::sim {
 
 // ---- The episodes ----------------------------------------------------------------------------
 
+// The tasks in the order of the table's rows.
+constexpr Task kTasks[] = {Task::Lift, Task::Roll, Task::Stack};
+
 struct TableSpecOptions {
   uint64_t seed = 0;
   int episodes = 20;  // per task and case

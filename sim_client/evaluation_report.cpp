@@ -13,7 +13,6 @@ namespace {
 
 using json = nlohmann::json;
 
-constexpr Task kTasks[] = {Task::Lift, Task::Roll, Task::Stack};
 constexpr const char* kCases[] = {"case1", "case2", "spec"};
 constexpr const char* kConditions[] = {"no-er", "er"};
 

@@ -4,17 +4,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "server/service.h"
+
 namespace slv::sim {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-json points_json(const std::vector<server::Point>& points) {
-  json out = json::array();
-  for (const server::Point& p : points) out.push_back({p.x, p.y});
-  return out;
-}
 
 // [heads, tokens, tokens] -> [head][row][column].
 json attention_json(const Tensor& layer) {
@@ -73,8 +69,8 @@ json trace_json(const EpisodeResult& r, const LocalPolicy& policy) {
     steps.push_back({{"step", s.result.step},
                      {"joints", std::vector<double>(s.joints.begin(), s.joints.end())},
                      {"joint_targets", s.result.joint_targets},
-                     {"encoded_points", points_json(s.result.encoded_points)},
-                     {"predicted_points", points_json(s.result.predicted_points)},
+                     {"encoded_points", server::points_json(s.result.encoded_points)},
+                     {"predicted_points", server::points_json(s.result.predicted_points)},
                      {"lstm_top_h", s.lstm_h},
                      {"attention", std::move(attention)}});
   }
