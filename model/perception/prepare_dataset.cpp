@@ -1,5 +1,7 @@
 #include "perception/prepare_dataset.h"
 
+#include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 #include "text/paraphrase.h"
@@ -47,9 +49,28 @@ ModelImages model_images(const MaskPrediction& p, const Normalisation& n) {
 }
 
 Normalisation demonstration_normalisation(const DemonstrationSet& set) {
+  const size_t joints = set.joint_names.size();
+  std::vector<double> lo(joints, std::numeric_limits<double>::infinity());
+  std::vector<double> hi(joints, -std::numeric_limits<double>::infinity());
+  for (const Demonstration& d : set.sequences) {
+    for (Index k = 0; k < Index(d.joints.data.size()); ++k) {
+      const size_t j = size_t(k) % joints;
+      lo[j] = std::min(lo[j], double(d.joints.data[k]));
+      hi[j] = std::max(hi[j], double(d.joints.data[k]));
+    }
+  }
   Normalisation n;
-  n.joint_min.assign(set.joint_lower.begin(), set.joint_lower.end());
-  n.joint_max.assign(set.joint_upper.begin(), set.joint_upper.end());
+  for (size_t j = 0; j < joints; ++j) {
+    const double margin = kRecordedRangeMargin * (hi[j] - lo[j]);
+    double a = std::max(set.joint_lower[j], lo[j] - margin);
+    double b = std::min(set.joint_upper[j], hi[j] + margin);
+    if (!(b - a > 1e-6 * (set.joint_upper[j] - set.joint_lower[j]))) {
+      a = set.joint_lower[j];  // a joint that never moved (or no frames): its whole range
+      b = set.joint_upper[j];
+    }
+    n.joint_min.push_back(float(a));
+    n.joint_max.push_back(float(b));
+  }
   return n;
 }
 

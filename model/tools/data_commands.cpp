@@ -41,8 +41,10 @@ void run_corpus(const CorpusArgs& a) {
 
 void run_prepare(const PrepareArgs& a) {
   const DemonstrationSet set = read_demonstrations(a.demonstrations);
+  const Normalisation n = demonstration_normalisation(set);
   const json stamp = {{"demonstrations_content_sha256", set.content_sha256},
-                      {"mask_options", mask_options_json(a.masks)}};
+                      {"mask_options", mask_options_json(a.masks)},
+                      {"normalisation", {{"joint_min", n.joint_min}, {"joint_max", n.joint_max}}}};
   const fs::path stamp_path = fs::path(a.out) / kPreparedStamp;
   if (!a.force && fs::exists(stamp_path) && fs::exists(fs::path(a.out) / "manifest.json")) {
     try {

@@ -66,12 +66,9 @@ struct JointArgs {
   std::string tokenizer = "tokenizer.json";
   std::string rwkv = std::string("lm/") + kRwkvFile;
   TrainOptions options;  // the seed is --seed
-  // The Panda's arm limits in radians (reference/panda.md §1.7), then the finger opening in
-  // metres (the gripper actuator's ctrlrange).
-  std::vector<float> joint_min{-2.8973f, -1.7628f, -2.8973f, -3.0718f,
-                               -2.8973f, -0.0175f, -2.8973f, 0.0f};
-  std::vector<float> joint_max{2.8973f, 1.7628f, 2.8973f, -0.0698f,
-                               2.8973f, 3.7525f, 2.8973f, 0.04f};
+  // Only for a dataset prepared elsewhere: `prepare` records its own bounds
+  // (dataset_normalisation).
+  std::vector<float> joint_min, joint_max;
   std::string dtype = "f32";
   ErOptions er;  // the bundle's defaults for serving
   Schedule schedule{"joint", 100, 10, false};
@@ -151,8 +148,15 @@ void run_lm(const LmArgs& a, const Common& common) {
 }
 
 // card.md: how the model was trained (DESIGN §4.9).
+std::string join_values(const std::vector<float>& values) {
+  std::ostringstream out;
+  for (size_t i = 0; i < values.size(); ++i) out << (i ? ", " : "") << values[i];
+  return out.str();
+}
+
 std::string model_card(const JointArgs& a, const Common& common, const JointConfig& config,
-                       const std::vector<DatasetSequence>& data, const Outcome& outcome) {
+                       const Normalisation& normalisation, const std::vector<DatasetSequence>& data,
+                       const Outcome& outcome) {
   Index frames = 0;
   for (const DatasetSequence& s : data) frames += s.images.shape[0];
   std::ostringstream card;
@@ -163,7 +167,10 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << file_sha256((fs::path(a.data) / "manifest.json").string()) << "`\n- tokenizer `"
        << a.tokenizer << "`: sha256 `" << file_sha256(a.tokenizer) << "`\n"
        << "- language model `" << a.rwkv << "` (layers " << config.rwkv.n_layer << ", width "
-       << config.rwkv.n_embd << ", frozen): sha256 `" << file_sha256(a.rwkv) << "`\n\n"
+       << config.rwkv.n_embd << ", frozen): sha256 `" << file_sha256(a.rwkv) << "`\n"
+       << "- joints normalised from [" << join_values(normalisation.joint_min) << "] .. ["
+       << join_values(normalisation.joint_max) << "] to [" << normalisation.low << ", "
+       << normalisation.high << "]\n\n"
        << "## Recipe\n\n- " << a.schedule.epochs << " epochs, batch " << a.options.batch_size
        << ", RAdam learning rate " << a.options.learning_rate << " (SLVs: x"
        << a.options.slv_learning_rate_scale << ")\n- input noise: images " << a.options.image_noise
@@ -216,8 +223,39 @@ nlohmann::json training_slvs_json(const std::string& data_dir,
   return {{"format", "slv-training-slvs"}, {"version", 1}, {"sequences", sequences}};
 }
 
+// What `prepare` recorded about the dataset (kPreparedStamp), or null for one prepared elsewhere.
+nlohmann::json prepared_stamp(const std::string& data) {
+  const fs::path stamp = fs::path(data) / kPreparedStamp;
+  if (!fs::exists(stamp)) return nullptr;
+  return nlohmann::json::parse(read_file_bytes(stamp.string()));
+}
+
+// The joint bounds the dataset was normalised with, which serving must use too: `prepare`'s record
+// of them, or --joint-min/--joint-max for a dataset that has none. Both at once is refused, since
+// the two could disagree and the bundle would then normalise joints unlike its training data.
+Normalisation dataset_normalisation(const JointArgs& a, const nlohmann::json& stamp) {
+  const bool given = !a.joint_min.empty() || !a.joint_max.empty();
+  if (stamp.is_object() && stamp.contains("normalisation")) {
+    if (given) {
+      throw std::runtime_error(a.data + " records the joint bounds it was prepared with (" +
+                               kPreparedStamp + "); --joint-min and --joint-max are for a " +
+                               "dataset without them");
+    }
+    const nlohmann::json& n = stamp.at("normalisation");
+    return {n.at("joint_min").get<std::vector<float>>(),
+            n.at("joint_max").get<std::vector<float>>()};
+  }
+  if (!given) {
+    throw std::runtime_error(a.data + " does not record the joint bounds it was normalised with (" +
+                             kPreparedStamp + "); give --joint-min and --joint-max");
+  }
+  return {a.joint_min, a.joint_max};
+}
+
 void run_joint(const JointArgs& a, const Common& common) {
   const std::vector<DatasetSequence> data = read_dataset(a.data);
+  const nlohmann::json stamp = prepared_stamp(a.data);
+  const Normalisation normalisation = dataset_normalisation(a, stamp);
   const Tokenizer tokenizer = Tokenizer::load(a.tokenizer);
   RwkvCheckpoint rwkv = load_rwkv_checkpoint(a.rwkv);
   if (tokenizer.vocab_size() > rwkv.config.vocab) {
@@ -229,9 +267,9 @@ void run_joint(const JointArgs& a, const Common& common) {
   config.satrrnn.image_size = data[0].images.shape[3];
   config.satrrnn.joints = data[0].joints.shape[1];
   config.rwkv = rwkv.config;
-  for (const auto* bounds : {&a.joint_min, &a.joint_max}) {
+  for (const auto* bounds : {&normalisation.joint_min, &normalisation.joint_max}) {
     if (Index(bounds->size()) != config.satrrnn.joints) {
-      throw std::runtime_error("--joint-min and --joint-max need one value per joint (" +
+      throw std::runtime_error("the joint bounds need one value per joint (" +
                                std::to_string(config.satrrnn.joints) + " in " + a.data + ")");
     }
   }
@@ -254,13 +292,9 @@ void run_joint(const JointArgs& a, const Common& common) {
   // Serving must mask images as the data was masked: the options travel in the bundle (none for
   // a dataset prepared elsewhere, which leaves the defaults).
   nlohmann::json masks = nlohmann::json::object();
-  const fs::path stamp = fs::path(a.data) / kPreparedStamp;
-  if (fs::exists(stamp)) {
-    masks = mask_options_json(parse_mask_options(
-        nlohmann::json::parse(read_file_bytes(stamp.string())).at("mask_options")));
-  }
-  const BundleInfo info{config, Normalisation{a.joint_min, a.joint_max}, a.er, masks,
-                        model_card(a, common, config, data, outcome)};
+  if (stamp.is_object()) masks = mask_options_json(parse_mask_options(stamp.at("mask_options")));
+  const BundleInfo info{config, normalisation, a.er, masks,
+                        model_card(a, common, config, normalisation, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
   const std::string slvs = training_slvs_json(a.data, data, trainer.slvs()).dump(1) + "\n";
@@ -410,8 +444,8 @@ int main(int argc, char** argv) {
                    "Batches group sequences of similar length, up to this many frames apart")
       ->check(CLI::NonNegativeNumber);
   joint->add_option("--joint-min", joint_args.joint_min,
-                    "Per-joint lower bounds the dataset was normalised with, kept in the bundle "
-                    "(default: the Panda's arm limits in rad, then the finger opening in m)");
+                    "Per-joint lower bounds a dataset prepared elsewhere was normalised with, "
+                    "kept in the bundle (`prepare` records its own)");
   joint->add_option("--joint-max", joint_args.joint_max, "Per-joint upper bounds, likewise");
   joint
       ->add_option("--er-iterations", joint_args.er.iterations,

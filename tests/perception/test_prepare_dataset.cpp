@@ -1,6 +1,7 @@
 // Data preparation: the prepared frames are exactly what serving computes from the same image and
-// instruction (model_images of predict_masks), images and joints are mapped to [0.1, 0.9], every
-// sequence carries the training paraphrases of its task, and an unknown task is refused.
+// instruction (model_images of predict_masks), images and joints are mapped to [0.1, 0.9] (joints
+// over their recorded range with a margin, within their limits), every sequence carries the
+// training paraphrases of its task, and an unknown task is refused.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -86,6 +87,25 @@ TEST(PrepareDataset, ImagesAndJointsAreMappedToTheModelsRange) {
   EXPECT_FLOAT_EQ(s.joints.data[1], 0.1f);
   EXPECT_FLOAT_EQ(s.joints.data[2], 0.9f);
   EXPECT_FLOAT_EQ(s.joints.data[3], 0.9f);
+}
+
+TEST(PrepareDataset, JointBoundsAreTheRecordedRangeWidenedWithinTheLimits) {
+  DemonstrationSet set = two_sequences();
+  set.joint_names = {"a", "b", "still"};
+  set.joint_lower = {-3, -1, -2};
+  set.joint_upper = {3, 1, 2};
+  set.sequences[0].joints = Tensor::of({2, 3}, {-0.5f, 0.0f, 0.3f, 0.5f, 0.9f, 0.3f});
+  set.sequences[1].joints = Tensor::of({1, 3}, {0.1f, 0.2f, 0.3f});
+  const Normalisation n = demonstration_normalisation(set);
+  ASSERT_EQ(n.joint_min.size(), 3u);
+  // a: -0.5 .. 0.5 widened by 0.2 of its width; b: 0 .. 0.9 widened, then cut at its limit 1.
+  EXPECT_NEAR(n.joint_min[0], -0.5 - kRecordedRangeMargin, 1e-6);
+  EXPECT_NEAR(n.joint_max[0], 0.5 + kRecordedRangeMargin, 1e-6);
+  EXPECT_NEAR(n.joint_min[1], -0.9 * kRecordedRangeMargin, 1e-6);
+  EXPECT_FLOAT_EQ(n.joint_max[1], 1.0f);
+  // A joint that never moves keeps its limits, so normalising it stays defined.
+  EXPECT_FLOAT_EQ(n.joint_min[2], -2.0f);
+  EXPECT_FLOAT_EQ(n.joint_max[2], 2.0f);
 }
 
 TEST(PrepareDataset, EachSequenceCarriesTheTrainingParaphrasesOfItsTask) {

@@ -81,7 +81,9 @@ class SlvTrain : public testing::Test {
     write_dataset((dir_ / "data").string(), data);
     // As `prepare` leaves it, with mask options that are not the defaults.
     std::ofstream(dir_ / "data/prepared_from.json")
-        << R"({"demonstrations_content_sha256": "x", "mask_options": {"grow": 2}})";
+        << R"({"demonstrations_content_sha256": "x", "mask_options": {"grow": 2},
+               "normalisation": {"joint_min": [-3, -2, -3, -3, -3, 0, -3, 0],
+                                 "joint_max": [3, 2, 3, 0, 3, 3.5, 3, 0.04]}})";
     ASSERT_EQ(run("--threads 1 tokenizer --corpus corpus.txt --vocab 300"), 0) << err_;
     ASSERT_EQ(run("--threads 1 lm --corpus corpus.txt --test test.txt --layers 1 --width 16 "
                   "--epochs 2 --batch 4"),
@@ -139,6 +141,10 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   const json masks = json::parse(read(dir_ / "joint/bundle/config.json"))["mask_predictor"];
   EXPECT_EQ(masks["grow"], 2);
   EXPECT_EQ(masks["image_size"], 64);
+  // The joints are normalised in serving as the data was.
+  const json n = json::parse(read(dir_ / "joint/bundle/config.json"))["normalisation"];
+  EXPECT_EQ(n["joint_min"], json::parse("[-3, -2, -3, -3, -3, 0, -3, 0]"));
+  EXPECT_EQ(n["joint_max"][5], 3.5);
   // The error regression's serving defaults, as given.
   const json er = json::parse(read(dir_ / "joint/bundle/config.json"))["er"];
   EXPECT_EQ(er["iterations"], 7);
@@ -173,6 +179,23 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
               read(dir_ / "resumed/bundle/model.safetensors"));
   EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
+}
+
+TEST_F(SlvTrain, JointBoundsComeFromThePreparedDatasetOrElseFromTheCommandLine) {
+  prepare();
+  const std::string flags = "--joint-min -1 -1 -1 -1 -1 -1 -1 0 --joint-max 1 1 1 1 1 1 1 0.04";
+  EXPECT_EQ(run(joint("joint", 0, flags)), 1);
+  EXPECT_THAT(err_, HasSubstr("records the joint bounds it was prepared with"));
+  // A dataset prepared elsewhere, with no record of its bounds.
+  std::ofstream(dir_ / "data/prepared_from.json")
+      << R"({"demonstrations_content_sha256": "x", "mask_options": {}})";
+  EXPECT_EQ(run(joint("joint", 0)), 1);
+  EXPECT_THAT(err_, HasSubstr("give --joint-min and --joint-max"));
+  ASSERT_EQ(run(joint("joint", 0, flags)), 0) << err_;
+  const json n = json::parse(read(dir_ / "joint/bundle/config.json"))["normalisation"];
+  EXPECT_EQ(n["joint_min"], json::parse("[-1, -1, -1, -1, -1, -1, -1, 0]"));
+  EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
+              HasSubstr("joints normalised from [-1, -1, -1, -1, -1, -1, -1, 0] .. ["));
 }
 
 TEST_F(SlvTrain, CorpusWritesEveryParaphraseOfEachSplit) {
@@ -211,6 +234,13 @@ TEST_F(SlvTrain, PrepareWritesADatasetOnceAndKeepsItWhileItsSourceIsUnchanged) {
   const std::vector<DatasetSequence> prepared = read_dataset((dir_ / "prepared").string());
   ASSERT_EQ(prepared.size(), 2u);
   EXPECT_EQ(prepared[0].images.shape, (Shape{2, 3, 64, 64})) << "resized to the model's input";
+  // The bounds it normalised with, for the bundle: the recorded range of joint a (0 .. 0.5)
+  // widened by the margin, and the gripper's recorded range, which is its whole range.
+  const json stamp = json::parse(read(dir_ / "prepared/prepared_from.json"));
+  EXPECT_NEAR(stamp["normalisation"]["joint_min"][0].get<double>(), -0.1, 1e-6);
+  EXPECT_NEAR(stamp["normalisation"]["joint_max"][0].get<double>(), 0.6, 1e-6);
+  EXPECT_EQ(stamp["normalisation"]["joint_max"][1].get<float>(), 0.04f);
+  EXPECT_NEAR(prepared[0].joints.data[2], 0.1 + 0.8 * 0.6 / 0.7, 1e-6) << "0.5 rad of joint a";
   ASSERT_EQ(run("prepare --demonstrations demos --out prepared"), 0) << err_;
   EXPECT_THAT(out_, HasSubstr("is up to date"));
   ASSERT_EQ(run("prepare --demonstrations demos --out prepared --force"), 0) << err_;
