@@ -187,6 +187,16 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
          << f.failures << "/" << f.episodes << " | " << (list.empty() ? "–" : list) << " |\n";
     }
   }
+  // A resumed run may keep results that another model gave: the table says so.
+  std::set<std::string> versions;
+  for (const EpisodeOutcome& o : outcomes)
+    versions.insert(o.model_version.empty() ? "?" : o.model_version);
+  md << "\n"
+     << (versions.size() > 1
+             ? "**Results of " + std::to_string(versions.size()) + " model versions:**"
+             : std::string("Model version:"));
+  for (const std::string& v : versions) md << " `" << v << "`";
+  md << "\n";
   return md.str();
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "io/base64.h"
 
@@ -23,6 +24,16 @@ std::string png_base64(const Image& image) {
 json joints_json(const Joints& measured) {
   const Joints j = within_joint_limits(measured);
   return json(std::vector<double>(j.begin(), j.end()));
+}
+
+// The answer's Retry-After in whole seconds, within 0..10 (a date or junk reads as 1).
+int retry_after_seconds(const httplib::Response& r) {
+  const std::string value = r.get_header_value("Retry-After");
+  int seconds = 1;
+  if (!value.empty() && value.size() <= 4 &&
+      value.find_first_not_of("0123456789") == std::string::npos)
+    seconds = std::stoi(value);
+  return std::min(seconds, 10);
 }
 
 }  // namespace
@@ -68,6 +79,14 @@ json HttpPolicy::post(const std::string& path, const json& body, bool retry) {
     if (r) {
       const json answer = json::parse(r->body, nullptr, false);
       if (r->status >= 200 && r->status < 300 && answer.is_object()) return answer;
+      // A refusal with Retry-After (a full queue, a rate limit) ran nothing, so even a session's
+      // step can be sent again once the server asks for it.
+      if ((r->status == 503 || r->status == 429) && r->has_header("Retry-After") &&
+          attempt < options_.retries) {
+        ++retried_;
+        std::this_thread::sleep_for(std::chrono::seconds(retry_after_seconds(*r)));
+        continue;
+      }
       const json error =
           answer.is_object() ? answer.value("error", json::object()) : json::object();
       throw HttpPolicyError(path + ": " + std::to_string(r->status) + " " +

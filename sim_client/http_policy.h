@@ -26,7 +26,9 @@ struct HttpPolicyOptions {
   bool stateless = false;
   std::string api_key;
   int timeout_seconds = 30;
-  int retries = 3;         // stateless form: attempts after a lost connection
+  // Attempts after a 503 or 429 with Retry-After (either form), and in the stateless form after
+  // a lost connection too.
+  int retries = 3;
   int er_iterations = -1;  // -1: the model's default
 };
 

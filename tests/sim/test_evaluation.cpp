@@ -243,6 +243,7 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
   EXPECT_NE(md.find("| Lift | with ER | 1/8 | not_raised 1 |\n"), std::string::npos) << md;
   EXPECT_NE(md.find("| Stack | with ER | 1/2 | error 1 |\n"), std::string::npos) << md;
   EXPECT_EQ(md.find("Spec"), std::string::npos) << md;
+  EXPECT_NE(md.find("\nModel version: `v1`\n"), std::string::npos) << md;
 
   std::vector<EpisodeOutcome> with_spec = fixed_outcomes();
   with_spec.push_back({"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1"});
@@ -250,6 +251,12 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
   EXPECT_NE(spec_md.find("| Case 2 with ER | Spec without ER | Spec with ER |"), std::string::npos);
   EXPECT_NE(spec_md.find("| Roll | – | 2/3 (67 %) | – | – | – | 1/1 (100 %) |"), std::string::npos)
       << spec_md;
+  // Kept from a run of another model.
+  std::vector<EpisodeOutcome> mixed = fixed_outcomes();
+  mixed[0].model_version = "v0";
+  EXPECT_NE(table_markdown(mixed).find("\n**Results of 2 model versions:** `v0` `v1`\n"),
+            std::string::npos)
+      << table_markdown(mixed);
 }
 
 TEST(EvaluationReport, SummaryCells) {

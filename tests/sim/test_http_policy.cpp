@@ -1,14 +1,16 @@
 // The simulator's HTTP policy against the real slv-server with a random model of the default
 // architecture: an episode of each task runs end to end in the session form and in the stateless
 // form, the result carries the server's regression (SLV, loss per iteration, decoded instruction)
-// and the steps' round trips, and a server that is not there is a clear error. The README's curl
-// examples run against the same server.
+// and the steps' round trips, a server that is not there is a clear error, and one that is busy
+// is asked again after its Retry-After. The README's curl examples run against the same server.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "bundle/bundle.h"
 #include "http_policy.h"
@@ -122,6 +124,70 @@ TEST(HttpPolicy, AServerThatIsNotThereIsAClearError) {
     EXPECT_NE(std::string(e.what()).find("/v1/sessions"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("127.0.0.1:1"), std::string::npos) << e.what();
   }
+}
+
+// A stand-in server that refuses the first `refusals` requests as slv-server does when its queue
+// is full (503, Retry-After), then opens the session.
+class BusyServer {
+ public:
+  explicit BusyServer(int refusals) : refusals_(refusals) {
+    server_.Post("/v1/sessions", [this](const httplib::Request&, httplib::Response& res) {
+      if (requests_++ < refusals_) {
+        res.status = 503;
+        res.set_header("Retry-After", "0");
+        res.set_content(R"({"error": {"code": "overloaded", "message": "busy"}})",
+                        "application/json");
+        return;
+      }
+      res.set_content(R"({"session_id": "s1"})", "application/json");
+    });
+    port_ = server_.bind_to_any_port("127.0.0.1");  // listening from here; the thread accepts
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+  }
+  ~BusyServer() {
+    server_.stop();
+    thread_.join();
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  int requests() const { return requests_; }
+
+ private:
+  int refusals_;
+  std::atomic<int> requests_{0};
+  httplib::Server server_;
+  int port_ = 0;
+  std::thread thread_;
+};
+
+TEST(HttpPolicy, AnOverloadedServerIsAskedAgainAfterItsRetryAfter) {
+  Scene scene;
+  Renderer renderer(scene.model());
+  const Image image = renderer.render(scene.data(), "front", 64, 64);
+  const Observation first{0, scene.joints(), &image, &scene};
+  EpisodeSpec s;
+  s.instruction = "Lift the red cube";
+  {
+    BusyServer server(2);
+    HttpPolicyOptions options;
+    options.server = server.url();
+    HttpPolicy policy(options);
+    policy.begin(s, first);  // the session form, which retries nothing else
+    EXPECT_EQ(server.requests(), 3);
+    EXPECT_EQ(policy.report()["retries"], 2);
+  }
+  BusyServer server(100);
+  HttpPolicyOptions options;
+  options.server = server.url();
+  options.retries = 2;
+  HttpPolicy policy(options);
+  try {
+    policy.begin(s, first);
+    FAIL() << "no error";
+  } catch (const HttpPolicyError& e) {
+    EXPECT_EQ(e.status, 503);
+    EXPECT_NE(std::string(e.what()).find("overloaded"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(server.requests(), 3) << "the first try and two more";
 }
 
 }  // namespace
