@@ -26,10 +26,12 @@ vocab=512
 lm_epochs=4
 lm_layers=4
 lm_width=128
-# A joint epoch takes 22-27 s on the 2-vCPU VM with batches of similar length (docs/training.md),
-# so 600 epochs take about 4 h.
+# Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
+# (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1: 0.024), and an epoch
+# takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
+# (docs/training.md). 600 epochs take about 3.5 h.
 joint_epochs=600
-joint_batch=8
+joint_batch=2
 joint_lr=0.001
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
