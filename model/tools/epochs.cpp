@@ -20,7 +20,8 @@ Outcome train_epochs(const Schedule& s, const EpochHooks& hooks) {
   std::error_code ec;
   fs::create_directories(s.out, ec);
   if (ec) throw std::runtime_error(s.out + ": cannot create the output folder: " + ec.message());
-  Outcome outcome{keep_log_until(log, done), {}};
+  const KeptLog kept = keep_log_until(log, done);
+  Outcome outcome{kept.seconds, kept.last};
   Progress progress(log, done + 1, s.epochs);
   for (int epoch = done + 1; epoch <= s.epochs; ++epoch) {
     const auto start = std::chrono::steady_clock::now();

@@ -29,7 +29,7 @@ struct EpochHooks {
 
 struct Outcome {
   double seconds = 0;  // of all epochs, a resumed run's earlier ones included
-  Terms last;          // of the last epoch this call ran; empty when it ran none
+  Terms last;          // of the last epoch (in the log, when this call ran none)
 };
 
 // Runs the epochs the checkpoint has not seen (all of them without resume), drawing and logging

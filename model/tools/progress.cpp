@@ -76,22 +76,31 @@ void Progress::epoch(int epoch, const Terms& terms, double seconds) {
   }
 }
 
-double keep_log_until(const std::string& log_path, int epochs) {
+KeptLog keep_log_until(const std::string& log_path, int epochs) {
   std::vector<std::string> kept;
-  double seconds = 0;
+  KeptLog result;
+  int latest = 0;
   std::ifstream in(log_path);
   for (std::string text; epochs > 0 && std::getline(in, text);) {
-    const json line = json::parse(text, nullptr, /*allow_exceptions=*/false);
-    if (!line.is_object() || !line.value("epoch", json()).is_number_integer()) continue;
-    if (line["epoch"].get<int>() > epochs) continue;
-    seconds += line.value("seconds", 0.0);
+    const ordered_json line = ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (!line.is_object() || !line.value("epoch", ordered_json()).is_number_integer()) continue;
+    const int epoch = line["epoch"].get<int>();
+    if (epoch > epochs) continue;
+    result.seconds += line.value("seconds", 0.0);
     kept.push_back(text);
+    if (epoch < latest) continue;
+    latest = epoch;
+    result.last.clear();
+    for (const auto& [key, value] : line.items()) {
+      if (key != "epoch" && key != "epochs" && key != "seconds" && value.is_number())
+        result.last.emplace_back(key, value.get<double>());
+    }
   }
   in.close();
   std::ofstream out(log_path, std::ios::trunc);
   for (const std::string& text : kept) out << text << '\n';
   if (!out) throw std::runtime_error(log_path + ": cannot write the log");
-  return seconds;
+  return result;
 }
 
 }  // namespace slv::tools

@@ -34,9 +34,14 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
+// What the kept lines of a log say: the seconds their epochs took, and the terms of the latest.
+struct KeptLog {
+  double seconds = 0;
+  Terms last;
+};
+
 // Keeps the log's lines of epochs 1..epochs (what a checkpoint has seen) and drops the rest, so a
-// resumed run does not log an epoch twice; epochs = 0 empties it. Returns the seconds the kept
-// epochs took.
-double keep_log_until(const std::string& log_path, int epochs);
+// resumed run does not log an epoch twice; epochs = 0 empties it.
+KeptLog keep_log_until(const std::string& log_path, int epochs);
 
 }  // namespace slv::tools

@@ -177,8 +177,9 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << ", joints " << a.options.joint_noise << "\n- batches of similar length, jitter "
        << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
        << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
-       << outcome.seconds << " s\n- error regression defaults: " << a.er.iterations
-       << " iterations, learning rate " << a.er.learning_rate << "\n";
+       << outcome.seconds << std::defaultfloat << std::setprecision(6)
+       << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
+       << a.er.learning_rate << "\n";
   if (!outcome.last.empty()) {
     std::ostringstream head, rule, values;
     for (const auto& [name, value] : outcome.last) {

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "text/paraphrase.h"
 #include "train/dataset.h"
@@ -179,6 +180,21 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
               read(dir_ / "resumed/bundle/model.safetensors"));
   EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
+
+  // Resumed at its last epoch it trains nothing and writes the bundle again, with new serving
+  // defaults and the card's last losses taken from the log.
+  ASSERT_EQ(run(joint("resumed", 2, "--resume --er-iterations 4 --er-lr 0.015")), 0) << err_;
+  EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
+              read(dir_ / "resumed/bundle/model.safetensors"));
+  EXPECT_EQ(json::parse(read(dir_ / "resumed/bundle/config.json"))["er"]["iterations"], 4);
+  const std::vector<json> log = log_lines(dir_ / "resumed/log.jsonl");
+  ASSERT_EQ(log.size(), 2u);
+  std::ostringstream joint_loss;
+  joint_loss << log[1]["joint"].get<double>();
+  EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"),
+              HasSubstr("error regression defaults: 4 iterations, learning rate 0.015\n"));
+  EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"), HasSubstr("## Last epoch"));
+  EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"), HasSubstr("| " + joint_loss.str() + " "));
 }
 
 TEST_F(SlvTrain, JointBoundsComeFromThePreparedDatasetOrElseFromTheCommandLine) {
