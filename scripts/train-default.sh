@@ -1,14 +1,16 @@
 #!/bin/sh
 # The default model from nothing: the demonstrations (slv-sim collect), the paraphrase corpus, the
 # prepared dataset, the tokenizer, the RWKV pretraining, then SATrRNN and the SLVs with the RWKV
-# frozen; the bundle goes to models/default/ with its card.md.
+# frozen, then Table II through slv-server (slv-sim eval); the bundle goes to models/default/ with
+# its card.md, which ends with the evaluation's table.
 #
 #   scripts/train-default.sh            the default recipe (fits a 2-core machine)
 #   scripts/train-default.sh --paper    the paper's 5000 joint epochs
 #
 # Every stage that is done is skipped, and an interrupted training resumes from its checkpoint
 # (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
-# (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools.
+# (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
+# EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation.
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -38,6 +40,12 @@ joint_lr=0.001
 # so the motion learned to do without them. Ten times the rate lets them spread by about as much
 # in 600 epochs as the paper's 5000 epochs at one rate would.
 joint_slv_lr_scale=10
+# The bundle's serving defaults for the error regression (slv-server uses them unless a request
+# says otherwise), chosen on seed 1's episodes (docs/training.md); the card's table is seed 0's.
+er_iterations=10
+er_lr=0.05
+eval_episodes=${EVAL_EPISODES:-20}
+eval_port=${EVAL_PORT:-8190}
 if [ "${1:-}" = "--paper" ]; then
   joint_epochs=5000
   joint_slv_lr_scale=1  # one learning rate for all, as in the paper
@@ -86,13 +94,41 @@ if [ ! -f "$work/lm/rwkv.safetensors" ]; then
     --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
 fi
 
+# Run even when done: resumed at its last epoch it trains nothing and only writes the bundle again,
+# so a change of the serving defaults (er_*) takes effect without training.
 stage "joint training ($work/joint, $joint_epochs epochs)"
-if [ ! -f "$work/joint/bundle/model.safetensors" ]; then
-  # shellcheck disable=SC2046
-  $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
-    --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr --slv-lr-scale $joint_slv_lr_scale \
-    --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
+# shellcheck disable=SC2046
+$train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
+  --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr --slv-lr-scale $joint_slv_lr_scale \
+  --er-iterations $er_iterations --er-lr $er_lr \
+  --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
+
+# Table II through the server, for the card (slv-sim eval; --resume keeps what an interrupted
+# evaluation of the same model finished).
+stage "evaluation ($work/eval, $eval_episodes episodes per cell)"
+# Results of another bundle (other weights or serving defaults) are not kept.
+if ! cmp -s "$work/joint/bundle/config.json" "$work/eval/config.json"; then rm -rf "$work/eval"; fi
+mkdir -p "$work/eval"
+cp "$work/joint/bundle/config.json" "$work/eval/config.json"
+server_log="$work/eval-server.log"
+build/server/slv-server --model "$work/joint/bundle" --port "$eval_port" --threads "$threads" \
+  >"$server_log" 2>&1 &
+server_pid=$!
+trap 'kill $server_pid 2>/dev/null || true' EXIT
+ready=0
+for _ in $(seq 1 300); do
+  if curl -sf "http://127.0.0.1:$eval_port/v2/health/ready" >/dev/null; then ready=1; break; fi
+  sleep 0.2
+done
+if [ $ready != 1 ]; then
+  echo "train-default: the server did not get ready (see $server_log)" >&2
+  exit 1
 fi
+$sim eval --server "http://127.0.0.1:$eval_port" --out "$work/eval" --episodes "$eval_episodes" \
+  --resume
+kill $server_pid
+wait $server_pid || true
+trap - EXIT
 
 stage "models/default"
 rm -rf models/default.new
@@ -105,6 +141,10 @@ cp -r "$work/joint/bundle" models/default.new
   echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`"
   echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs"
   echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
+  echo
+  echo "## Evaluation (\`slv-sim eval --episodes $eval_episodes\`, seed 0)"
+  echo
+  sed 's/^## /### /' "$work/eval/table.md"
 } >> models/default.new/card.md
 rm -rf models/default
 mv models/default.new models/default
