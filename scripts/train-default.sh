@@ -31,10 +31,14 @@ lm_width=128
 # Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
 # (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1: 0.024), and an epoch
 # takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
-# (docs/training.md). 600 epochs take about 3.5 h.
-joint_epochs=600
+# (docs/training.md). At a constant rate the joint loss then stalls near 0.0014 by epoch 100; ten
+# epochs at a tenth of the rate halved it and, given each demonstration's own SLV, the model went
+# from 1 to 5 of 14 training layouts done. So the last 100 epochs train at a tenth: 400 epochs in
+# all, about 2.3 h.
+joint_epochs=400
 joint_batch=2
 joint_lr=0.001
+joint_lr_milestone=300
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
 # so the motion learned to do without them. Ten times the rate lets them spread by about as much
@@ -48,7 +52,8 @@ eval_episodes=${EVAL_EPISODES:-20}
 eval_port=${EVAL_PORT:-8190}
 if [ "${1:-}" = "--paper" ]; then
   joint_epochs=5000
-  joint_slv_lr_scale=1  # one learning rate for all, as in the paper
+  joint_lr_milestone=0  # one learning rate throughout, and for all, as in the paper
+  joint_slv_lr_scale=1
   work=${WORK:-data/pipeline-paper}
 fi
 
@@ -99,7 +104,8 @@ fi
 stage "joint training ($work/joint, $joint_epochs epochs)"
 # shellcheck disable=SC2046
 $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
-  --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr --slv-lr-scale $joint_slv_lr_scale \
+  --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
+  --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
   --er-iterations $er_iterations --er-lr $er_lr \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
 

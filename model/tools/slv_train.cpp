@@ -172,12 +172,15 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << join_values(normalisation.joint_max) << "] to [" << normalisation.low << ", "
        << normalisation.high << "]\n\n"
        << "## Recipe\n\n- " << a.schedule.epochs << " epochs, batch " << a.options.batch_size
-       << ", RAdam learning rate " << a.options.learning_rate << " (SLVs: x"
-       << a.options.slv_learning_rate_scale << ")\n- input noise: images " << a.options.image_noise
-       << ", joints " << a.options.joint_noise << "\n- batches of similar length, jitter "
-       << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
-       << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
-       << outcome.seconds << std::defaultfloat << std::setprecision(6)
+       << ", RAdam learning rate " << a.options.learning_rate;
+  if (a.options.lr_milestone > 0)
+    card << ", x" << a.options.lr_gamma << " after epoch " << a.options.lr_milestone;
+  card << " (SLVs: x" << a.options.slv_learning_rate_scale << ")\n- input noise: images "
+       << a.options.image_noise << ", joints " << a.options.joint_noise
+       << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
+       << common.seed << ", threads " << common.threads
+       << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
+       << std::defaultfloat << std::setprecision(6)
        << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
        << a.er.learning_rate << "\n";
   if (!outcome.last.empty()) {
@@ -430,6 +433,12 @@ int main(int argc, char** argv) {
   slv::TrainOptions& train = joint_args.options;
   joint->add_option("--batch", train.batch_size, "Sequences per step")->check(CLI::PositiveNumber);
   joint->add_option("--lr", train.learning_rate, "RAdam learning rate")->check(CLI::PositiveNumber);
+  joint
+      ->add_option("--lr-milestone", train.lr_milestone,
+                   "Epochs after this one train at --lr times --lr-gamma (0: one rate)")
+      ->check(CLI::NonNegativeNumber);
+  joint->add_option("--lr-gamma", train.lr_gamma, "The factor after --lr-milestone")
+      ->check(CLI::PositiveNumber);
   joint
       ->add_option("--slv-lr-scale", train.slv_learning_rate_scale,
                    "The SLVs' learning rate as a multiple of --lr")

@@ -109,8 +109,14 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
   return batch;
 }
 
+double Trainer::learning_rate(int epoch) const {
+  const bool after = options_.lr_milestone > 0 && epoch > options_.lr_milestone;
+  return options_.learning_rate * (after ? options_.lr_gamma : 1.0);
+}
+
 EpochStats Trainer::run_epoch() {
   const auto start = std::chrono::steady_clock::now();
+  optimiser_.set_lr(learning_rate(epoch_ + 1));  // from the epoch, so a resumed run agrees
   EpochStats stats;
   std::vector<Index> lengths;
   for (const TrainingSequence& s : data_) lengths.push_back(s.images.shape[0]);

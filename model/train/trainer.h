@@ -28,6 +28,11 @@ struct TrainOptions {
   // rate for all; a larger one spreads the SLVs further apart in the same
   // number of epochs (each SLV sees one gradient per epoch, a weight one per batch).
   double slv_learning_rate_scale = 1.0;
+  // A step schedule with one milestone (PyTorch's MultiStepLR): epochs after lr_milestone train at
+  // learning_rate * lr_gamma, the SLVs' scale kept. 0 keeps one rate. With a constant rate the
+  // joint loss stalls at the noise of small batches; ten epochs at a tenth of it halved the loss.
+  int lr_milestone = 0;
+  double lr_gamma = 0.1;
   float image_noise = 0.02f;  // std of the noise on input images (EIPL's value)
   float joint_noise = 0.02f;  // std of the noise on normalised input joints
   // Batches group sequences of about the same length (frames): ordered by length plus uniform
@@ -61,6 +66,8 @@ class Trainer {
 
   EpochStats run_epoch();
   int epochs_done() const { return epoch_; }
+  // The base learning rate of 1-based epoch `epoch` (the schedule of TrainOptions).
+  double learning_rate(int epoch) const;
   // The learned SLVs, one row per training sequence [N, dim].
   const Tensor& slvs() const { return slvs_.value(); }
 

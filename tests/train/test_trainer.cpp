@@ -1,6 +1,7 @@
 // Joint training: the losses fall, the RWKV stays put, a run resumed from a
-// checkpoint continues exactly as the uninterrupted run, and batches group
-// sequences of similar length.
+// checkpoint continues exactly as the uninterrupted run (across a learning-rate
+// milestone), the rate drops after the milestone, and batches group sequences of
+// similar length.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -65,6 +66,7 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
   TrainOptions options;
   options.batch_size = 2;
   options.seed = 42;
+  options.lr_milestone = 2;  // the resumed run crosses it
   Rng data_rng(5);
   const auto data = sliding_squares(data_rng);
 
@@ -93,6 +95,35 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
     EXPECT_TRUE((p->value().data == b.parameters().at(p->name()).value().data).all()) << p->name();
   }
   std::remove(path.c_str());
+}
+
+TEST(Trainer, EpochsAfterTheMilestoneTrainAtTheLowerRate) {
+  TrainOptions options;
+  options.batch_size = 3;
+  options.learning_rate = 1e-3;
+  options.lr_milestone = 1;
+  options.lr_gamma = 1e-3;
+  Rng rng(1);
+  JointModel model(small_joint_config(), rng);
+  Trainer trainer(model, sliding_squares(rng), options);
+  EXPECT_EQ(trainer.learning_rate(1), 1e-3);
+  EXPECT_EQ(trainer.learning_rate(2), 1e-3 * 1e-3);
+  // One update per epoch: the second moves the weights by about a thousandth of the first.
+  const auto moved = [&](const std::map<std::string, Tensor>& before) {
+    double sum = 0;
+    for (Parameter* p : model.parameters().all("satrrnn."))
+      sum += double((p->value().data - before.at(p->name()).data).abs().sum());
+    return sum;
+  };
+  const std::map<std::string, Tensor> start = model.parameters().values();
+  trainer.run_epoch();
+  const double first = moved(start);
+  const std::map<std::string, Tensor> after_first = model.parameters().values();
+  trainer.run_epoch();
+  const double second = moved(after_first);
+  EXPECT_GT(first, 0.0);
+  EXPECT_LT(second, 0.01 * first);
+  EXPECT_GT(second, 0.0);
 }
 
 // Every sequence in exactly one batch; without jitter the batches are runs of the sorted lengths,
