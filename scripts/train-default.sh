@@ -31,7 +31,7 @@ lm_width=128
 # Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
 # (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1: 0.024), and an epoch
 # takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
-# (docs/training.md). At a constant rate the joint loss then stalls near 0.0014 by epoch 100; ten
+# (docs/training.md). At a constant rate the joint loss falls only to 0.0016 by epoch 100; ten
 # epochs at a tenth of the rate halved it and, given each demonstration's own SLV, the model went
 # from 1 to 5 of 14 training layouts done. So the last 100 epochs train at a tenth: 400 epochs in
 # all, about 2.3 h.
@@ -41,11 +41,12 @@ joint_lr=0.001
 joint_lr_milestone=300
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
-# so the motion learned to do without them. Ten times the rate lets them spread by about as much
-# in 600 epochs as the paper's 5000 epochs at one rate would.
+# so the motion learned to do without them. Ten times the rate lets them spread in 400 epochs
+# about as far as in 4000 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
-# says otherwise), chosen on seed 1's episodes (docs/training.md); the card's table is seed 0's.
+# says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
+# docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
 er_iterations=10
 er_lr=0.05
 eval_episodes=${EVAL_EPISODES:-20}
