@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <random>
 
 #include "io/files.h"
@@ -112,6 +113,19 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
   report.content_sha256 = write_demonstrations(dir, set);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+std::vector<EpisodeSpec> recorded_episodes(const std::string& dir, int step_limit) {
+  const std::string manifest = (std::filesystem::path(dir) / "manifest.json").string();
+  const DemonstrationSet set = parse_demonstration_manifest(read_file_bytes(manifest));
+  std::vector<EpisodeSpec> out;
+  for (const Demonstration& d : set.sequences) {
+    EpisodeSpec s = parse_episode_spec(d.episode, d.file + ": episode");
+    s.id = std::filesystem::path(d.file).stem().string();
+    s.step_limit = step_limit;
+    out.push_back(s);
+  }
+  return out;
 }
 
 }  // namespace slv::sim

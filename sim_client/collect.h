@@ -54,4 +54,10 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
                                      const CollectOptions& options,
                                      const std::function<void(const std::string&)>& progress = {});
 
+// The episodes the dataset in `dir` recorded (its manifest), each with its sequence's id (the
+// file's stem, "seq_000", as the bundle's training_slvs.json names them) and `step_limit`: the
+// training layouts, for replaying them with a model. Throws std::runtime_error for a manifest
+// that cannot be read.
+std::vector<EpisodeSpec> recorded_episodes(const std::string& dir, int step_limit);
+
 }  // namespace slv::sim

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 
+#include "io/files.h"
 #include "server/service.h"
 
 namespace slv::sim {
@@ -12,6 +14,20 @@ LocalPolicy::LocalPolicy(const std::string& bundle_dir, LocalPolicyOptions optio
   if (engine_->joints() != kJoints)
     throw BundleError(bundle_dir + ": the model has " + std::to_string(engine_->joints()) +
                       " joints, the simulator " + std::to_string(kJoints));
+  if (!options_.training_slvs) return;
+  const std::string path = (std::filesystem::path(bundle_dir) / "training_slvs.json").string();
+  try {
+    const nlohmann::json file = nlohmann::json::parse(read_file_bytes(path));
+    for (const nlohmann::json& s : file.at("sequences")) {
+      std::vector<float> slv = s.at("slv").get<std::vector<float>>();
+      if (int(slv.size()) != engine_->slv_dim())
+        throw BundleError(path + ": an SLV of " + std::to_string(slv.size()) + " values, not " +
+                          std::to_string(engine_->slv_dim()));
+      training_slvs_[s.at("id").get<std::string>()] = std::move(slv);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw BundleError(path + ": " + e.what());
+  }
 }
 
 void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
@@ -28,6 +44,13 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   step_ms_.clear();
   regression_ = engine_->regress(request);
   state_ = regression_.state;
+  if (options_.training_slvs) {
+    const auto it = training_slvs_.find(spec.id);
+    if (it == training_slvs_.end())
+      throw std::invalid_argument("episode \"" + spec.id +
+                                  "\" names no training sequence of the model");
+    state_.slv = it->second;
+  }
 }
 
 Joints LocalPolicy::act(const Observation& now) {

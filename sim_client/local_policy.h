@@ -6,6 +6,7 @@
 // model (docs/report.md).
 #pragma once
 
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -19,6 +20,11 @@ namespace slv::sim {
 struct LocalPolicyOptions {
   int er_iterations = -1;  // -1: the bundle's default; 0: no regression (the SLV stays zero)
   bool trace = false;      // keep a TracedStep per step
+  // Run each episode on the SLV its training sequence was given (BUNDLE/training_slvs.json, the
+  // sequence the episode's id names, as `slv-sim specs --demonstrations` writes them) instead of
+  // the regression's, which still runs: this separates what the motion can do from what the
+  // regression finds.
+  bool training_slvs = false;
 };
 
 // One control step as the model saw and answered it.
@@ -42,12 +48,16 @@ class LocalPolicy : public Policy {
 
   const server::Engine& engine() const { return *engine_; }
   const server::RegressResult& regression() const { return regression_; }
+  // The SLV the episode runs on: the regression's, or with training_slvs its sequence's.
+  const std::vector<float>& episode_slv() const { return state_.slv; }
+  const LocalPolicyOptions& options() const { return options_; }
   // The episode's steps so far, with tracing on (else empty).
   const std::vector<TracedStep>& steps() const { return steps_; }
 
  private:
   LocalPolicyOptions options_;
   std::unique_ptr<server::Engine> engine_;
+  std::map<std::string, std::vector<float>> training_slvs_;  // by sequence id
   server::RegressResult regression_;
   server::EpisodeState state_;
   std::vector<TracedStep> steps_;

@@ -88,6 +88,10 @@ json trace_json(const EpisodeResult& r, const LocalPolicy& policy) {
             {"heads", c.transformer_heads},
             {"tokens", token_names(c.points())}}},
           {"regression", policy.report().at("regression")},
+          // What the steps ran on: the regression's SLV, or (--training-slvs) the sequence's.
+          {"slv_used",
+           {{"source", policy.options().training_slvs ? "training" : "regression"},
+            {"slv", policy.episode_slv()}}},
           {"frames",
            {{"count", r.frames.size()},
             {"model", "frames"},
@@ -104,6 +108,7 @@ std::vector<TracedEpisode> trace_episodes(const std::vector<EpisodeSpec>& episod
   LocalPolicyOptions policy_options;
   policy_options.er_iterations = options.er_iterations;
   policy_options.trace = true;
+  policy_options.training_slvs = options.training_slvs;
   if (options.video_width > renderer.max_width() || options.video_height > renderer.max_height())
     throw std::invalid_argument("the video size is at most " +
                                 std::to_string(renderer.max_width()) + "x" +

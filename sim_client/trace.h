@@ -43,6 +43,7 @@ struct TraceOptions {
   std::string out;                        // one folder per episode is made in here
   int er_iterations = -1;                 // -1: the bundle's default; 0: no error regression
   int video_width = 0, video_height = 0;  // video/ frames at this size (0: none)
+  bool training_slvs = false;             // LocalPolicyOptions::training_slvs
 };
 
 struct TracedEpisode {

@@ -1,7 +1,8 @@
 // slv-sim: the simulated Panda on the command line (DESIGN §6).
 //
 //   render  a PNG of a layout from the model's front camera or the video camera
-//   specs   write an episode spec file of random goals at training or test positions
+//   specs   write an episode spec file of random goals at training or test positions, or of
+//           the episodes a demonstration dataset recorded
 //   run     run the episodes of a spec file with a policy, one JSON result per episode
 //   eval    the paper's Table II through slv-server, without and with the error regression
 //   collect record the demonstration dataset with the scripted expert
@@ -22,6 +23,7 @@
 #include "episode_spec.h"
 #include "evaluation.h"
 #include "http_policy.h"
+#include "io/files.h"
 #include "layout.h"
 #include "renderer.h"
 #include "runner.h"
@@ -51,6 +53,7 @@ struct SpecArgs {
   int count = 20;
   uint64_t seed = 0;
   int step_limit = kDefaultStepLimit;
+  std::string demonstrations;  // instead of random episodes: those a dataset recorded
   std::string out = "episodes.json";
 };
 
@@ -98,7 +101,8 @@ void specs(const SpecArgs& a) {
   const Task task = parse_task(a.task);
   std::mt19937_64 rng(a.seed);
   std::vector<EpisodeSpec> out;
-  for (int i = 0; i < a.count; ++i) {
+  if (!a.demonstrations.empty()) out = recorded_episodes(a.demonstrations, a.step_limit);
+  for (int i = 0; a.demonstrations.empty() && i < a.count; ++i) {
     EpisodeSpec s;
     s.goal = random_goal(task, rng);
     s.layout = random_layout(a.positions, rng);
@@ -265,6 +269,10 @@ int run_cli(int argc, char** argv) {
   s->add_option("--count", spec_args.count)->check(CLI::Range(1, 10000));
   s->add_option("--seed", spec_args.seed);
   s->add_option("--step-limit", spec_args.step_limit)->check(CLI::Range(1, kMaxStepLimit));
+  s->add_option("--demonstrations", spec_args.demonstrations,
+                "instead: the episodes this dataset recorded, with its sequences' ids")
+      ->check(CLI::ExistingDirectory)
+      ->excludes("--task", "--positions", "--count", "--seed");
   s->add_option("--out", spec_args.out, "JSON file");
 
   RunArgs run_args;
@@ -351,6 +359,8 @@ int run_cli(int argc, char** argv) {
                 "error regression iterations (default: the model's; 0: none)")
       ->check(CLI::Range(0, 100));
   t->add_option("--video-size", video_size, "also keep the video camera's frames, WxH");
+  t->add_flag("--training-slvs", trace_options.training_slvs,
+              "run each episode on its training sequence's SLV (ids from specs --demonstrations)");
 
   CLI11_PARSE(app, argc, argv);
   if (*r) render(render_args);

@@ -1,6 +1,6 @@
 // Recording demonstrations: which episodes the dataset holds (the split of
 // arrangements between the dataset and case 1 of the evaluation, colours and
-// slots covered), and a small recording read back and recorded again.
+// slots covered), a small recording read back and recorded again, and its episodes as a spec.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -112,6 +112,21 @@ TEST_F(Collect, RecordsEveryStepOfEachDemonstration) {
     EXPECT_GT((first - last).abs().mean(), 1.0f) << "the scene changed";
   }
   EXPECT_EQ(frames, report_.frames);
+}
+
+TEST_F(Collect, RecordedEpisodesAreTheDatasetsWithTheSequencesIds) {
+  const std::vector<EpisodeSpec> episodes = recorded_episodes(dir_, 123);
+  const DemonstrationSet set = read_demonstrations(dir_);
+  ASSERT_EQ(episodes.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(episodes[i].id, "seq_00" + std::to_string(i));
+    EXPECT_EQ(episodes[i].step_limit, 123);
+    const EpisodeSpec recorded = parse_episode_spec(set.sequences[i].episode, "");
+    EXPECT_EQ(episodes[i].instruction, recorded.instruction);
+    EXPECT_EQ(episode_spec_json(episodes[i])["layout"], episode_spec_json(recorded)["layout"]);
+    EXPECT_EQ(episodes[i].goal.task, recorded.goal.task);
+  }
+  EXPECT_THROW(recorded_episodes(dir_ + "/nowhere", 10), std::runtime_error);
 }
 
 TEST_F(Collect, TheSameSeedRecordsTheSameDataset) {

@@ -1,8 +1,10 @@
 // Traces of in-process episodes with a random model of the default architecture: LocalPolicy
-// drives episodes with the server's engine (tracing changes no step), `slv-sim trace` writes a
-// well-formed trace.json (every step with the LSTM's top layer and the attention of every layer
-// and head) and the frames of both cameras, and scripts/report.py turns the traces, a small
-// evaluation folder and the training SLVs into the report's PNGs and GIFs.
+// drives episodes with the server's engine (tracing changes no step; with training SLVs an
+// episode runs on its sequence's SLV), `slv-sim trace` writes a well-formed trace.json (every
+// step with the LSTM's top layer and the attention of every layer and head) and the frames of
+// both cameras, and scripts/report.py turns the traces, a small evaluation folder and the
+// training SLVs into the report's PNGs and GIFs.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -75,6 +77,8 @@ TEST_F(Traces, TraceJsonHoldsEveryStepWithTheLstmAndTheAttentionOfEveryLayerAndH
     EXPECT_EQ(t["regression"]["slv"].size(), 5u);
     EXPECT_EQ(t["regression"]["er"]["loss"].size(), size_t(kErIterations + 1));
     EXPECT_TRUE(t["regression"]["decoded_instruction"].is_string());
+    EXPECT_EQ(t["slv_used"]["source"], "regression");
+    EXPECT_EQ(t["slv_used"]["slv"], t["regression"]["slv"]);
     EXPECT_EQ(t["model"]["tokens"], json({"ja", "pt1", "pt2", "pt3", "pt4", "pt5", "pt6"}));
     const int steps = int(t["steps"].size());
     ASSERT_EQ(steps, kSteps);  // random weights do not finish a task early
@@ -138,6 +142,32 @@ TEST_F(Traces, LocalPolicyStepsTheSameWithAndWithoutTracingAndWithoutRegression)
   EXPECT_EQ(report["regression"]["slv"], json(std::vector<float>(5, 0.0f)));
   EXPECT_EQ(report["regression"]["er"]["loss"].size(), 1u);
   EXPECT_EQ(report["step_ms"]["steps"], kSteps);
+}
+
+TEST_F(Traces, TrainingSlvsRunAnEpisodeOnItsSequencesSlv) {
+  const fs::path bundle = dir_ / "bundle_with_slvs";
+  fs::remove_all(bundle);
+  fs::copy(dir_ / "bundle", bundle, fs::copy_options::recursive);
+  const std::vector<float> slv = {0.3f, -0.2f, 0.1f, 0.0f, 0.25f};
+  std::ofstream(bundle / "training_slvs.json")
+      << json({{"format", "slv-training-slvs"},
+               {"version", 1},
+               {"sequences", {{{"id", "lift-0"}, {"task", "lift"}, {"slv", slv}}}}});
+  Scene scene;
+  Renderer renderer(scene.model());
+  LocalPolicyOptions options;
+  options.er_iterations = 0;
+  LocalPolicy plain(bundle.string(), options);
+  options.training_slvs = true;
+  LocalPolicy given(bundle.string(), options);
+  const EpisodeResult a = run_episode(scene, renderer, plain, spec(Task::Lift));
+  const EpisodeResult b = run_episode(scene, renderer, given, spec(Task::Lift));
+  EXPECT_EQ(given.episode_slv(), slv);
+  EXPECT_EQ(plain.episode_slv(), std::vector<float>(5, 0.0f));
+  EXPECT_NE(a.joints, b.joints) << "the SLV changes the motion";
+  EXPECT_THAT([&] { run_episode(scene, renderer, given, spec(Task::Roll)); },
+              testing::ThrowsMessage<std::invalid_argument>(
+                  testing::HasSubstr("\"roll-0\" names no training sequence")));
 }
 
 TEST_F(Traces, ABadVideoSizeOrBundleIsAClearError) {
