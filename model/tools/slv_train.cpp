@@ -147,13 +147,14 @@ void run_lm(const LmArgs& a, const Common& common) {
   std::cerr << "wrote " << out << "\n";
 }
 
-// card.md: how the model was trained (DESIGN §4.9).
+// "a, b, c": a list of values for the card.
 std::string join_values(const std::vector<float>& values) {
   std::ostringstream out;
   for (size_t i = 0; i < values.size(); ++i) out << (i ? ", " : "") << values[i];
   return out.str();
 }
 
+// card.md: how the model was trained (DESIGN §4.9).
 std::string model_card(const JointArgs& a, const Common& common, const JointConfig& config,
                        const Normalisation& normalisation, const std::vector<DatasetSequence>& data,
                        const Outcome& outcome) {
