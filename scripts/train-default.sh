@@ -33,16 +33,17 @@ lm_width=128
 # takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
 # (docs/training.md). At a constant rate the joint loss falls only to 0.0016 by epoch 100; ten
 # epochs at a tenth of the rate halved it and, given each demonstration's own SLV, the model went
-# from 1 to 5 of 14 training layouts done. So the last quarter trains at a tenth: 200 epochs in
-# all, about 70 min, so that the whole script, evaluation included, fits in about two hours.
-joint_epochs=200
+# from 1 to 5 of 14 training layouts done. So the last quarter trains at a tenth: 160 epochs in
+# all, about 80 min at 29 s per epoch, so that the whole script, evaluation included, fits in
+# about two hours.
+joint_epochs=160
 joint_batch=2
 joint_lr=0.001
-joint_lr_milestone=150
+joint_lr_milestone=120
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
-# so the motion learned to do without them. Ten times the rate lets them spread in 200 epochs
-# about as far as in 2000 at one rate (the paper trains 5000).
+# so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
+# about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of

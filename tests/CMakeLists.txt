@@ -93,6 +93,13 @@ target_link_libraries(test_sim_http_policy PRIVATE PkgConfig::HTTPLIB)
 target_compile_definitions(test_sim_http_policy PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>"
                            SLV_SIM_EXE="$<TARGET_FILE:slv-sim>" SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_sim_http_policy slv-server slv-sim)
+# The shipped model end to end: slv-server on models/default and slv-sim eval, one episode per task.
+slv_add_render_test(test_default_model sim/test_default_model.cpp)
+target_include_directories(test_default_model PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_default_model PRIVATE PkgConfig::HTTPLIB)
+target_compile_definitions(test_default_model PRIVATE SLV_SERVER_EXE="$<TARGET_FILE:slv-server>"
+                           SLV_SIM_EXE="$<TARGET_FILE:slv-sim>" SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_default_model slv-server slv-sim)
 # Traces (slv-sim trace) and the report drawn from them (scripts/report.py). The report runs with
 # Debian's interpreter, which has python3-matplotlib, before any other python3 on PATH; without
 # matplotlib its tests fail and say so.
