@@ -23,7 +23,7 @@ build_packages="
 "
 
 runtime_packages="
-  libcpp-httplib0.11 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
+  libcpp-httplib0.11 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libgomp1
   libmujoco2.2.2 libegl1 libegl-mesa0 libgl1-mesa-dri ca-certificates
 "
 
