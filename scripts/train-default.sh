@@ -139,6 +139,7 @@ wait $server_pid || true
 trap - EXIT
 
 stage "models/default"
+mkdir -p models
 rm -rf models/default.new
 cp -r "$work/joint/bundle" models/default.new
 {
