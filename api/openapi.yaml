@@ -266,7 +266,7 @@ components:
         image_size: {type: integer}
     Joints:
       type: array
-      description: One value per joint, finite, within the joint's range with a 10 % margin.
+      description: One value per joint, finite, within the model's joint range widened by its own width on either side.
       items: {type: number}
     Image:
       type: string

@@ -83,7 +83,11 @@ std::vector<double> joints_field(const RequestBody& body, const ModelShape& m) {
     const std::string at = "joints[" + std::to_string(i) + "]";
     if (!j[i].is_number()) bad("invalid_field", at + " must be a number, got " + brief(j[i]));
     const double v = j[i].get<double>();
-    const double margin = 0.1 * (m.joint_max[i] - m.joint_min[i]);
+    // The model's range is what it was trained on (the demonstrations' motion plus 20 %), not the
+    // robot's limits, and a closed loop can leave it; the model extrapolates. So one range's width
+    // is allowed on either side: the check stops values that cannot be this robot's joints (other
+    // units, another order), not a pose a little outside the training.
+    const double margin = m.joint_max[i] - m.joint_min[i];
     const double lo = m.joint_min[i] - margin, hi = m.joint_max[i] + margin;
     if (!std::isfinite(v) || v < lo || v > hi)
       bad("invalid_field", at + " = " + brief(j[i]) + " is outside the joint's range [" +

@@ -134,7 +134,7 @@ TEST(Requests, EveryBadBodyGetsItsStatusAndCode) {
                                }); }, 400,
        "invalid_field"},
       {"a joint out of range", [] { return with([](json& j) {
-                                      j["joints"] = {1.3, 0, 0};
+                                      j["joints"] = {3.1, 0, 0};  // range [-1, 1]
                                     }); }, 400,
        "invalid_field"},
       {"a huge joint", [] { return with([](json& j) {
