@@ -1,0 +1,152 @@
+#!/bin/sh
+# DRAFT, never run yet. Proves the server image on a bookworm machine without a Docker engine:
+# a debian:bookworm base from debootstrap, docker/Dockerfile's server target built by buildah
+# (chroot isolation), the image's root file system exported and slv-server started in it with
+# chroot as the image's user, then one session and one step through curl. Prints the image size
+# and the seconds from start to ready.
+#
+#   docker/prove.sh    as root; PORT (18080), MIRROR, SECURITY_MIRROR override the defaults
+#
+# What it makes lives in one mktemp -d folder under /var/tmp, deleted at exit, but only when
+# nothing is mounted below it. It leaves two images in podman's storage:
+#   podman rmi localhost/slv-server:proof localhost/debian:bookworm
+set -eu
+cd "$(dirname "$0")/.."
+
+port=${PORT:-18080}
+mirror=${MIRROR:-http://deb.debian.org/debian}
+security=${SECURITY_MIRROR:-http://deb.debian.org/debian-security}
+url=http://127.0.0.1:$port
+frame=docs/images/scene_front_64.png
+joints='[0, -0.785, 0, -2.356, 0, 1.571, 0.785, 0.04]'
+
+say() { echo "prove: $*"; }
+fail() { echo "prove: $*" >&2; exit 1; }
+
+[ "$(id -u)" -eq 0 ] || fail "run as root: debootstrap, buildah's chroot isolation and chroot need it"
+[ -f models/default/config.json ] || fail "no models/default (scripts/train-default.sh makes it)"
+
+# ---- tools: package names belong in scripts/install-deps.sh, in a --container mode
+container_packages="podman buildah debootstrap debian-archive-keyring"
+if grep -q -e '--container' scripts/install-deps.sh; then
+  scripts/install-deps.sh --container
+else
+  say "scripts/install-deps.sh has no --container mode yet; it would install: $container_packages"
+fi
+for tool in podman buildah debootstrap chroot curl jq findmnt; do
+  command -v "$tool" >/dev/null || fail "no $tool (packages: $container_packages curl jq)"
+done
+
+# ---- the work folder and its clean-up
+work=$(mktemp -d /var/tmp/slv-prove.XXXXXX)
+case $work in /var/tmp/slv-prove.?*) ;; *) fail "unexpected work folder \"$work\"" ;; esac
+pid=""
+ctr=""
+
+# Mount points at or below $1. findmnt -R with a target would list the submounts of the file
+# system holding $1 (that is, of /), so take the whole table and keep the prefix. Fails, rather
+# than answering "none", when the table cannot be read.
+mounts_under() {
+  all=$(findmnt -rn -o TARGET) || return 1
+  printf '%s\n' "$all" | grep -qx / || return 1
+  printf '%s\n' "$all" | awk -v d="$1" '$0 == d || index($0, d "/") == 1'
+}
+
+cleanup() {
+  status=$?
+  trap - EXIT
+  set +e
+  if [ -n "$pid" ]; then kill "$pid" 2>/dev/null; wait "$pid" 2>/dev/null; fi
+  if [ -n "$ctr" ]; then podman rm "$ctr" >/dev/null 2>&1; fi
+  # This script mounts nothing; debootstrap mounts proc and sys in its target and may leave them
+  # after a failure. Unmount those, deepest first, and delete nothing while any remains.
+  for m in $(mounts_under "$work" | sort -r); do umount "$m"; done
+  left=$(mounts_under "$work") || left="(cannot read the mount table)"
+  if [ -n "$left" ]; then
+    echo "prove: mounted below $work, so it is kept:" >&2
+    echo "$left" >&2
+    exit 1
+  fi
+  rm -rf --one-file-system -- "${work:?}"
+  exit "$status"
+}
+trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+# ---- 1. debian:bookworm from Debian's mirror (no image registry is reachable)
+say "debootstrap bookworm into $work/base"
+base=$work/base
+debootstrap --variant=minbase bookworm "$base" "$mirror"
+left=$(mounts_under "$base") && [ -z "$left" ] || fail "debootstrap left mounts: $left"
+# The suites Docker's debian:bookworm has; and no host DNS settings baked into the image.
+cat >"$base/etc/apt/sources.list" <<EOF
+deb $mirror bookworm main
+deb $mirror bookworm-updates main
+deb $security bookworm-security main
+EOF
+rm -f "${base:?}/etc/resolv.conf"
+tar -C "$base" --numeric-owner -c . | podman import - debian:bookworm >/dev/null
+
+# ---- 2. the server image, built as docker/Dockerfile says (niced: training may hold the CPUs)
+say "buildah bud --target server"
+nice -n 10 buildah bud --isolation chroot --format docker --pull-never \
+  --build-arg BASE=localhost/debian:bookworm --ignorefile docker/Dockerfile.dockerignore \
+  -f docker/Dockerfile --target server -t slv-server:proof .
+size=$(podman image inspect --format '{{.Size}}' localhost/slv-server:proof)
+
+# ---- 3. its root file system, to run without a container engine (never started, so no network)
+ctr=$(podman create --network none localhost/slv-server:proof)
+podman export -o "$work/rootfs.tar" "$ctr"
+podman rm "$ctr" >/dev/null
+ctr=""
+rootfs=$work/rootfs
+mkdir "$rootfs"
+tar -C "$rootfs" --numeric-owner -xf "$work/rootfs.tar"
+rm -f "${work:?}/rootfs.tar"
+
+# ---- 4. slv-server in it as uid 10001, with no /proc and no /dev mounted (the code reads
+# neither, as far as a reading shows; a failure here says otherwise). chroot applies none of the
+# image's ENV, and env -i keeps the host's SLV_* out: the flags name host, port and model.
+say "slv-server in $rootfs on $url"
+log=$work/server.log
+t0=$(date +%s.%N)
+env -i PATH=/usr/bin:/bin chroot --userspec=10001:10001 "$rootfs" /opt/slv/bin/slv-server \
+  --host 127.0.0.1 --port "$port" --model /opt/slv/models/default --drain-seconds 1 2>"$log" &
+pid=$!
+i=0
+until [ "$(curl -s -o /dev/null -w '%{http_code}' "$url/v2/health/ready" || true)" = 200 ]; do
+  if ! kill -0 "$pid" 2>/dev/null || grep -q -e '"fatal"' -e 'error while loading' "$log"; then
+    cat "$log" >&2
+    fail "slv-server stopped before it was ready"
+  fi
+  i=$((i + 1))
+  [ "$i" -le 600 ] || { cat "$log" >&2; fail "not ready after 60 s"; }
+  sleep 0.1
+done
+t1=$(date +%s.%N)
+
+# ---- 5. one session and one step, as README.md's curl examples (create answers 201)
+code=$(curl -s -o "$work/session.json" -w '%{http_code}' -F instruction='Lift the red cube' \
+  -F image=@"$frame" -F joints="$joints" "$url/v1/sessions")
+[ "$code" = 201 ] || fail "POST /v1/sessions: $code, not 201: $(cat "$work/session.json")"
+jq -e '(.session_id | test("^[0-9a-f]{32}$")) and (.slv | length > 0)
+       and (.er.loss | length > 0) and (.decoded_instruction | type == "string")' \
+  "$work/session.json" >/dev/null || fail "POST /v1/sessions: $(cat "$work/session.json")"
+id=$(jq -r .session_id "$work/session.json")
+code=$(curl -s -o "$work/step.json" -w '%{http_code}' -F image=@"$frame" -F joints="$joints" \
+  "$url/v1/sessions/$id/step")
+[ "$code" = 200 ] || fail "POST /v1/sessions/$id/step: $code, not 200: $(cat "$work/step.json")"
+jq -e '(.joint_targets | length == 8 and all(type == "number")) and (.step | type == "number")' \
+  "$work/step.json" >/dev/null || fail "POST /v1/sessions/$id/step: $(cat "$work/step.json")"
+
+# ---- 6. SIGTERM drains and exits 0
+kill -TERM "$pid"
+rc=0
+wait "$pid" || rc=$?
+pid=""
+[ "$rc" -eq 0 ] || { cat "$log" >&2; fail "slv-server exited $rc after SIGTERM"; }
+
+say "image localhost/slv-server:proof: $size bytes ($(numfmt --to=iec "$size"))"
+say "start to ready: $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }') s"
+say "session $id created, one step answered, exit 0 after SIGTERM"
