@@ -89,9 +89,10 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
   s.set_write_timeout(options_.write_timeout_seconds, 0);
   s.set_payload_max_length(options_.max_body_bytes);
   // SO_REUSEADDR only: the library's default SO_REUSEPORT lets a second server share the port.
-  s.set_socket_options([](socket_t sock) {
+  s.set_socket_options([this](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    listen_socket_ = sock;
   });
 
   // Before the body is read: the library limits only bodies that declare their length.
@@ -189,12 +190,20 @@ HttpServer::HttpServer(Service& service, HttpOptions options)
 HttpServer::~HttpServer() = default;
 
 bool HttpServer::bind() {
+  bool bound;
   if (options_.port == 0) {
     port_ = server_->bind_to_any_port(options_.host);
-    return port_ > 0;
+    bound = port_ > 0;
+  } else {
+    port_ = options_.port;
+    bound = server_->bind_to_port(options_.host, options_.port);
   }
-  port_ = options_.port;
-  return server_->bind_to_port(options_.host, options_.port);
+  // Debian's shared cpp-httplib listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled
+  // into the .so). A burst of more new connections than that overflows the accept queue: the
+  // kernel answers with SYN cookies and some clients get no answer. listen() again on the bound
+  // socket sets the kernel's limit instead.
+  if (bound && listen_socket_ >= 0) ::listen(listen_socket_, SOMAXCONN);
+  return bound;
 }
 
 void HttpServer::run() {

@@ -41,6 +41,7 @@ class HttpServer {
   HttpOptions options_;
   std::unique_ptr<httplib::Server> server_;
   int port_ = 0;
+  int listen_socket_ = -1;  // the socket the library binds, as its socket options saw it
 };
 
 // One JSON log line on stderr: {"time", "level", ...fields}.
