@@ -15,6 +15,7 @@
 #include "bundle/bundle.h"
 #include "evaluation.h"
 #include "io/sha256.h"
+#include "sim/result_files.h"
 #include "text/instruction_reading.h"
 // Last: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
 #include "server/server_process.h"
@@ -24,15 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-json read_json(const fs::path& path) {
-  return json::parse(read_text(path));
-}
 
 const fs::path kBundle = fs::path(SLV_SOURCE_DIR) / "models/default";
 

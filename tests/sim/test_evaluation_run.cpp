@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "evaluation.h"
 #include "http_policy.h"
+#include "sim/result_files.h"
 #include "sim/served_sim_model.h"
 // Last: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
 #include "server/server_process.h"
@@ -24,15 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-json read_json(const fs::path& path) {
-  return json::parse(read_text(path));
-}
 
 // Holds the arm still; fails the episode named `failing` with `status` when it starts.
 class StandIn : public Policy {
