@@ -275,9 +275,28 @@ components:
       type: object
       additionalProperties: false
       properties:
-        iterations: {type: integer, minimum: 0, maximum: 100}
+        iterations:
+          type: integer
+          minimum: 0
+          maximum: 100
+          description: Per run; times the runs (zero and each of starts) at most 100.
         learning_rate: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1}
         max_gradient_norm: {type: number, minimum: 0, maximum: 1000}
+        token_loss_cap:
+          type: number
+          minimum: 0
+          maximum: 1000
+          description: >-
+            Each token of the instruction counts at most this many nats in the regression's
+            language term, with no gradient above it; 0 counts every token in full, as the paper.
+        starts:
+          type: array
+          maxItems: 4
+          description: >-
+            SLVs the regression also starts from, besides zero; the run with the lowest final
+            loss is kept. The bundle's default is each task's mean training SLV; [] is the
+            paper's regression, from zero only.
+          items: {type: array, items: {type: number, minimum: -100, maximum: 100}}
     RegressRequest:
       type: object
       additionalProperties: false
@@ -346,12 +365,14 @@ components:
         slv: {type: array, items: {type: number}}
         er:
           type: object
-          required: [iterations, loss, point_loss, language_loss]
+          required: [iterations, loss, point_loss, language_loss, start_losses, start]
           properties:
             iterations: {type: integer}
-            loss: {type: array, items: {type: number}, description: 'Before each update, then after the last.'}
+            loss: {type: array, items: {type: number}, description: 'Of the run kept: before each update, then after the last.'}
             point_loss: {type: array, items: {type: number}}
             language_loss: {type: array, items: {type: number}}
+            start_losses: {type: array, items: {type: number}, description: 'The final loss of the run from each start: zero first, then each of er.starts.'}
+            start: {type: integer, description: 'The index in start_losses of the run kept, the lowest.'}
         attention_points: {$ref: '#/components/schemas/Points'}
         decoded_instruction: {type: string, description: 'The instruction the SLV stands for, decoded greedily.'}
         masks:

@@ -50,6 +50,13 @@ joint_slv_lr_scale=10
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
 er_iterations=10
 er_lr=0.05
+# The paper's regression: from zero, every token counted. Two options beyond it, from zero and
+# each task's mean training SLV (--er-starts tasks) with each token's loss capped at 6 nats,
+# read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52, but
+# Table II's episodes succeeded less often with them (7 of 120 with ER, against 14): the decoded
+# instruction and the motion disagree about the SLV (docs/training.md).
+er_starts=zero
+er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}
 eval_port=${EVAL_PORT:-8190}
 if [ "${1:-}" = "--paper" ]; then
@@ -108,7 +115,8 @@ stage "joint training ($work/joint, $joint_epochs epochs)"
 $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
-  --er-iterations $er_iterations --er-lr $er_lr \
+  --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
+  --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
 
 # Table II through the server, for the card (slv-sim eval; --resume keeps what an interrupted

@@ -105,6 +105,8 @@ RegressResult Engine::regress(const RegressRequest& r) {
   out.losses = er.losses;
   out.point_losses = er.point_losses;
   out.language_losses = er.language_losses;
+  out.start_losses = er.start_losses;
+  out.start = er.start;
   out.encoded_points = to_pixels(er.encoded_points);
   out.decoded_instruction = bundle_.tokenizer.decode(er.decoded);
   out.mask_rule = f.rule;

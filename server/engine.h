@@ -44,7 +44,9 @@ struct RegressRequest {
 struct RegressResult {
   EpisodeState state;
   std::vector<float> losses, point_losses, language_losses;  // per iteration, then after the last
-  std::vector<Point> encoded_points;                         // p_enc(0), 6 points
+  std::vector<float> start_losses;    // the final loss from each start, zero's first
+  int start = 0;                      // the start whose run was kept
+  std::vector<Point> encoded_points;  // p_enc(0), 6 points
   std::string decoded_instruction;
   MaskRule mask_rule = MaskRule::NoRegion;  // of the predictor; client masks leave it unset
   bool client_masks = false;

@@ -121,6 +121,22 @@ double number_in(const json& v, const std::string& at, double lo, double hi, boo
   return x;
 }
 
+// er.starts: the SLVs the regression starts from besides zero; [] is the paper's regression.
+std::vector<std::vector<float>> starts_field(const json& v, const ModelShape& m,
+                                             const Limits& limits) {
+  const std::string rule = "er.starts must be an array of at most " +
+                           std::to_string(limits.max_er_starts) + " arrays of " +
+                           std::to_string(m.slv_dim) + " numbers in [-100, 100]";
+  if (!v.is_array() || v.size() > limits.max_er_starts) bad("invalid_field", rule);
+  std::vector<std::vector<float>> starts;
+  for (const json& row : v) {
+    if (!row.is_array() || row.size() != size_t(m.slv_dim)) bad("invalid_field", rule);
+    std::vector<float>& start = starts.emplace_back();
+    for (const json& x : row) start.push_back(float(number_in(x, "er.starts", -100, 100, false)));
+  }
+  return starts;
+}
+
 ErOptions er_field(const RequestBody& body, const ModelShape& m, const Limits& limits) {
   ErOptions er = m.er_defaults;
   if (!body.fields.contains("er")) return er;
@@ -137,10 +153,20 @@ ErOptions er_field(const RequestBody& body, const ModelShape& m, const Limits& l
       er.learning_rate = number_in(v, "er.learning_rate", 0, 1, true);
     } else if (key == "max_gradient_norm") {
       er.max_gradient_norm = number_in(v, "er.max_gradient_norm", 0, 1000, false);
+    } else if (key == "token_loss_cap") {
+      er.token_loss_cap = number_in(v, "er.token_loss_cap", 0, 1000, false);
+    } else if (key == "starts") {
+      er.starts = starts_field(v, m, limits);
     } else {
       bad("unknown_field", "unknown field \"er." + key + "\"");
     }
   }
+  // The regression runs from zero and from each start: its cost is the iterations of all runs.
+  const size_t runs = 1 + er.starts.size();
+  if (er.iterations > 0 && size_t(er.iterations) * runs > size_t(limits.max_er_iterations))
+    bad("invalid_field", "er.iterations (" + std::to_string(er.iterations) + ") times the " +
+                             std::to_string(runs) + " starts must be at most " +
+                             std::to_string(limits.max_er_iterations));
   return er;
 }
 
@@ -186,7 +212,8 @@ RequestBody body_from_multipart(const std::vector<FormPart>& parts, const Limits
 
 ModelShape model_shape(const Engine& engine) {
   const BundleInfo& info = engine.info();
-  return {engine.image_size(), info.normalisation.joint_min, info.normalisation.joint_max, info.er};
+  return {engine.image_size(), info.normalisation.joint_min, info.normalisation.joint_max, info.er,
+          info.config.slv.dim};
 }
 
 RegressRequest regress_request(const RequestBody& body, const ModelShape& m, const Limits& limits) {

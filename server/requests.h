@@ -9,11 +9,15 @@
 //   instruction  text, 1..max_instruction_bytes, valid UTF-8
 //   image        PNG or JPEG, any size up to max_image_pixels (JSON: base64 or a data URL)
 //   joints       array of the model's joint count, finite, within each joint's range (rad, m)
-//                with a margin of 10 % of the range (multipart: the JSON array as text)
+//                widened by the range's own width on either side (multipart: the JSON array
+//                as text)
 //   mask_b, mask_c  optional, both or neither: PNG images of any size, resized to the model's
 //                image; a pixel is shown where any channel is 128 or more
 //   er           optional object: iterations 0..max_er_iterations, learning_rate (0, 1],
-//                max_gradient_norm [0, 1000] (multipart: the JSON object as text)
+//                max_gradient_norm [0, 1000], token_loss_cap [0, 1000], starts (at most
+//                max_er_starts SLVs, each of the model's SLV size, values in [-100, 100]);
+//                iterations times the runs (zero and each start) at most max_er_iterations
+//                (multipart: the JSON object as text)
 //   state        the stateless step's blob (text)
 #pragma once
 
@@ -39,7 +43,8 @@ struct Limits {
   size_t max_body_bytes = 8 << 20;
   size_t max_instruction_bytes = 500;
   size_t max_image_pixels = 4096 * 4096;  // decoded, checked from the header first
-  int max_er_iterations = 100;
+  int max_er_iterations = 100;            // of all the regression's runs together
+  size_t max_er_starts = 4;               // each start is one more regression
 };
 
 // One part of a multipart/form-data body.
@@ -61,6 +66,7 @@ struct ModelShape {
   int image_size = 64;
   std::vector<float> joint_min, joint_max;
   ErOptions er_defaults;
+  Index slv_dim = 5;
 };
 ModelShape model_shape(const Engine& engine);
 

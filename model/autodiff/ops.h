@@ -8,6 +8,7 @@
 // An optional input (a bias) is passed as an undefined Var().
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "autodiff/tape.h"
@@ -127,7 +128,9 @@ constexpr float kWkvEmptyLogScale = -1e30f;  // pp of the empty state
 Var mse(const Var& pred, const Var& target, const Tensor* mask = nullptr);
 // logits [..., V]; targets one id per row, an id < 0 marks padding. Mean over
 // the non-padding rows of -log softmax(logits)[target]; 0 when every row is
-// padding. Shape [].
-Var cross_entropy(const Var& logits, const std::vector<int>& targets);
+// padding. Shape []. A row whose loss exceeds `cap` counts as `cap` and gets
+// no gradient (a truncated loss).
+Var cross_entropy(const Var& logits, const std::vector<int>& targets,
+                  float cap = std::numeric_limits<float>::infinity());
 
 }  // namespace slv::ops

@@ -47,7 +47,7 @@ Var mse(const Var& pred, const Var& target, const Tensor* mask) {
   return out;
 }
 
-Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
+Var cross_entropy(const Var& logits, const std::vector<int>& targets, float cap) {
   if (logits.value().rank() < 1) detail::shape_error("cross_entropy", "logits need a class axis");
   const Index vocab = logits.value().dim(-1),
               rows = logits.value().numel() / std::max<Index>(vocab, 1);
@@ -60,6 +60,7 @@ Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
   auto probabilities = std::make_shared<RowMatrix>(RowMatrix::Zero(rows, vocab));
   double loss_sum = 0.0;
   Index counted = 0;
+  std::vector<bool> capped(size_t(rows), false);
   for (Index r = 0; r < rows; ++r) {
     const int t = targets[r];
     if (t < 0) continue;
@@ -70,9 +71,15 @@ Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
     const float row_max = x.row(r).maxCoeff();
     const Eigen::ArrayXf e = (x.row(r).array() - row_max).exp().transpose();
     const float total = e.sum();
-    probabilities->row(r) = (e / total).matrix().transpose();
-    loss_sum += std::log(static_cast<double>(total)) + row_max - x(r, t);
+    const double row_loss = std::log(static_cast<double>(total)) + row_max - x(r, t);
     ++counted;
+    if (row_loss > cap) {  // counted at the cap, with no gradient: its probabilities stay 0
+      loss_sum += cap;
+      capped[r] = true;
+      continue;
+    }
+    probabilities->row(r) = (e / total).matrix().transpose();
+    loss_sum += row_loss;
   }
   Tensor y(Shape{});
   const float inv_count = counted > 0 ? 1.0f / static_cast<float>(counted) : 0.0f;
@@ -80,12 +87,12 @@ Var cross_entropy(const Var& logits, const std::vector<int>& targets) {
   const bool rec = should_record({&logits});
   Var out = make_output(std::move(y), rec);
   if (rec) {
-    record_backward([logits, out, probabilities, targets, rows, vocab, inv_count] {
+    record_backward([logits, out, probabilities, targets, capped, rows, vocab, inv_count] {
       if (!out.has_grad()) return;
       // d/dlogits = (softmax - onehot) / count on the counted rows.
       RowMatrix g = *probabilities;
       for (Index r = 0; r < rows; ++r) {
-        if (targets[r] >= 0) g(r, targets[r]) -= 1.0f;
+        if (targets[r] >= 0 && !capped[size_t(r)]) g(r, targets[r]) -= 1.0f;
       }
       logits.grad().matrix(rows, vocab) += g * (inv_count * out.grad().data[0]);
     });

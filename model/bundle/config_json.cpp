@@ -21,6 +21,8 @@ constexpr int64_t kVersion = 1;
 // overflow a shape when the model is built from it.
 constexpr int64_t kMaxSize = 1 << 16;
 constexpr int64_t kMaxVocab = 1 << 24;
+// Each start is one more regression per request.
+constexpr Index kMaxErStarts = 64;
 
 enum class Sign { Any, NonNegative, Positive };
 
@@ -62,6 +64,13 @@ class Writer {
   void reals(const char* key, std::vector<float>& values) {
     json& array = out_[key] = json::array();
     for (float v : values) array.push_back(shortest(v));
+  }
+  void rows_of_reals(const char* key, std::vector<std::vector<float>>& rows) {
+    json& array = out_[key] = json::array();
+    for (const std::vector<float>& row : rows) {
+      json& values = array.emplace_back(json::array());
+      for (float v : row) values.push_back(shortest(v));
+    }
   }
   void dtype(const char* key, DType& value) { out_[key] = value == DType::F16 ? "F16" : "F32"; }
   void digest(const char* key, std::string& value) { out_[key] = value; }
@@ -127,6 +136,22 @@ class Reader {
     }
     values.clear();
     for (const json& e : v) values.push_back(static_cast<float>(e.get<double>()));
+  }
+  void rows_of_reals(const char* key, std::vector<std::vector<float>>& rows) {
+    const json& v = at(key);
+    const auto finite_row = [](const json& row) {
+      return row.is_array() && std::all_of(row.begin(), row.end(), [](const json& e) {
+               return is_real<float>(e, Sign::Any);
+             });
+    };
+    if (!v.is_array() || !std::all_of(v.begin(), v.end(), finite_row)) {
+      fail(key, "must be an array of arrays of finite numbers, got " + brief(v));
+    }
+    rows.clear();
+    for (const json& row : v) {
+      std::vector<float>& out = rows.emplace_back();
+      for (const json& e : row) out.push_back(static_cast<float>(e.get<double>()));
+    }
   }
   void dtype(const char* key, DType& value) {
     const json& v = at(key);
@@ -265,6 +290,8 @@ void er_fields(V& v, ErOptions& er) {
   v.real("learning_rate", er.learning_rate, Sign::Positive);
   v.real("max_gradient_norm", er.max_gradient_norm, Sign::NonNegative);
   v.integer("max_decoded_tokens", er.max_decoded_tokens, Sign::NonNegative);
+  v.real("token_loss_cap", er.token_loss_cap, Sign::NonNegative);
+  v.rows_of_reals("starts", er.starts);
 }
 
 template <typename V>
@@ -320,6 +347,15 @@ void check_consistency(const BundleConfig& c) {
                                                  "]");
   }
   require(n.low < n.high, "normalisation.low must be below normalisation.high");
+  const std::vector<std::vector<float>>& starts = c.info.er.starts;
+  require(Index(starts.size()) <= kMaxErStarts, "er.starts has " + std::to_string(starts.size()) +
+                                                    " SLVs, at most " +
+                                                    std::to_string(kMaxErStarts) + " are allowed");
+  for (size_t i = 0; i < starts.size(); ++i) {
+    require(Index(starts[i].size()) == c.info.config.slv.dim,
+            "er.starts[" + std::to_string(i) + "] has " + std::to_string(starts[i].size()) +
+                " values, slv.dim is " + std::to_string(c.info.config.slv.dim));
+  }
 }
 
 }  // namespace

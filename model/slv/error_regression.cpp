@@ -1,6 +1,7 @@
 #include "slv/error_regression.h"
 
 #include <chrono>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -44,6 +45,50 @@ Var as_batch_of_one(const Tensor& t) {
   return Var(Tensor(shape, t.data));
 }
 
+// One regression from `start` [1, dim]: the SLV and its loss curves.
+struct Run {
+  Tensor slv;
+  std::vector<float> losses, point_losses, language_losses;
+};
+
+Run regress_from(JointModel& model, const Var& attended, const Var& points,
+                 const std::vector<int>& instruction, const Tensor& start,
+                 const ErOptions& options) {
+  Parameter slv("slv", start);
+  RAdamOptions radam;
+  radam.lr = options.learning_rate;
+  RAdam optimiser({&slv}, radam);
+  const float cap = options.token_loss_cap > 0 ? float(options.token_loss_cap)
+                                               : std::numeric_limits<float>::infinity();
+  Run run;
+  for (int i = 0; i <= options.iterations; ++i) {
+    const bool update = i < options.iterations;  // the last pass only measures the result
+    Tape tape;
+    Var point_loss, language_loss, loss;
+    {
+      std::optional<Recording> on;
+      if (update) on.emplace(tape);
+      auto state = model.satrrnn().initial_state(1);
+      const Var h =
+          model.satrrnn().recur(attended, model.shared_latent().motion_context(slv.var()), state);
+      point_loss = ops::mse(model.satrrnn().predict_points(h), points);
+      language_loss = model.language_loss({instruction}, slv.var(), cap);
+      loss = ops::add(point_loss, language_loss);
+    }
+    run.losses.push_back(loss.value().data[0]);
+    run.point_losses.push_back(point_loss.value().data[0]);
+    run.language_losses.push_back(language_loss.value().data[0]);
+    if (update) {
+      tape.backward(loss);
+      clip_norm(slv.var().grad(), options.max_gradient_norm);
+      optimiser.step();
+      optimiser.zero_grad();
+    }
+  }
+  run.slv = slv.value();
+  return run;
+}
+
 }  // namespace
 
 ErResult error_regression(JointModel& model, const ErInput& input, const ErOptions& options) {
@@ -71,35 +116,32 @@ ErResult error_regression(JointModel& model, const ErInput& input, const ErOptio
   result.encode_ms = ms_since(start);
 
   start = std::chrono::steady_clock::now();
-  Parameter slv("slv", Tensor({1, model.config().slv.dim}));
-  RAdamOptions radam;
-  radam.lr = options.learning_rate;
-  RAdam optimiser({&slv}, radam);
-  for (int i = 0; i <= options.iterations; ++i) {
-    const bool update = i < options.iterations;  // the last pass only measures the result
-    Tape tape;
-    Var point_loss, language_loss, loss;
-    {
-      std::optional<Recording> on;
-      if (update) on.emplace(tape);
-      auto state = model.satrrnn().initial_state(1);
-      const Var h =
-          model.satrrnn().recur(attended, model.shared_latent().motion_context(slv.var()), state);
-      point_loss = ops::mse(model.satrrnn().predict_points(h), points);
-      language_loss = model.language_loss({input.instruction}, slv.var());
-      loss = ops::add(point_loss, language_loss);
+  const Index dim = model.config().slv.dim;
+  std::vector<Tensor> starts{Tensor({1, dim})};
+  // No iterations is no regression: the SLV stays zero (Table II's "without ER").
+  const std::vector<std::vector<float>> none;
+  for (const std::vector<float>& values : options.iterations > 0 ? options.starts : none) {
+    if (Index(values.size()) != dim) {
+      throw std::invalid_argument("an error regression start has " + std::to_string(values.size()) +
+                                  " values, the SLV " + std::to_string(dim));
     }
-    result.losses.push_back(loss.value().data[0]);
-    result.point_losses.push_back(point_loss.value().data[0]);
-    result.language_losses.push_back(language_loss.value().data[0]);
-    if (update) {
-      tape.backward(loss);
-      clip_norm(slv.var().grad(), options.max_gradient_norm);
-      optimiser.step();
-      optimiser.zero_grad();
+    Tensor t({1, dim});
+    for (Index k = 0; k < dim; ++k) t.data[k] = values[size_t(k)];
+    starts.push_back(std::move(t));
+  }
+  Run best;
+  for (size_t s = 0; s < starts.size(); ++s) {
+    Run run = regress_from(model, attended, points, input.instruction, starts[s], options);
+    result.start_losses.push_back(run.losses.back());
+    if (s == 0 || run.losses.back() < best.losses.back()) {
+      best = std::move(run);
+      result.start = int(s);
     }
   }
-  result.slv = Tensor({model.config().slv.dim}, slv.value().data);
+  result.losses = std::move(best.losses);
+  result.point_losses = std::move(best.point_losses);
+  result.language_losses = std::move(best.language_losses);
+  result.slv = Tensor({dim}, best.slv.data);
   result.regress_ms = ms_since(start);
 
   start = std::chrono::steady_clock::now();

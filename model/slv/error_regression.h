@@ -10,6 +10,12 @@
 // instruction under the SLV. The SLV starts at zero and takes `iterations`
 // RAdam steps. Only the SLV gets a gradient: every weight is frozen for the
 // duration, so no op computes a weight gradient.
+//
+// Beyond the paper, the regression can also run from further starting SLVs
+// (ErOptions::starts, in a trained bundle each task's mean training SLV) and
+// keep the run that ends with the lowest L_ER: from zero alone, ten steps
+// settle in whichever task's basin is nearest, whatever the instruction
+// (docs/training.md).
 #pragma once
 
 #include <vector>
@@ -29,6 +35,12 @@ struct ErOptions {
   // overshot and the rest could not return.
   double max_gradient_norm = 1.0;
   int max_decoded_tokens = 32;  // bound on the greedy decoding of the result
+  // Starting SLVs besides zero, each of the model's SLV size; empty is the
+  // paper's regression, from zero only. Not used with 0 iterations: no
+  // regression leaves the SLV at zero.
+  std::vector<std::vector<float>> starts;
+  // Beyond the paper: each token's cross-entropy counts at most this much (0 turns it off).
+  double token_loss_cap = 0;
 };
 
 struct ErInput {
@@ -38,10 +50,14 @@ struct ErInput {
 };
 
 struct ErResult {
-  Tensor slv;                                        // [dim]
-  std::vector<float> losses;                         // L_ER before each update, then after the last
-  std::vector<float> point_losses, language_losses;  // its two terms, likewise
-  Tensor encoded_points;                             // p_enc(0) [6, 2] in [0, 1]
+  Tensor slv;  // [dim]
+  // Of the run kept: L_ER before each update, then after the last, and its two terms likewise.
+  std::vector<float> losses;
+  std::vector<float> point_losses, language_losses;
+  // The final L_ER of the run from each start, zero's first; `start` indexes the one kept.
+  std::vector<float> start_losses;
+  int start = 0;
+  Tensor encoded_points;     // p_enc(0) [6, 2] in [0, 1]
   std::vector<int> decoded;  // the instruction read back from the SLV (greedy)
   double encode_ms = 0, regress_ms = 0, decode_ms = 0;
 };

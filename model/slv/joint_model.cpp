@@ -37,11 +37,11 @@ JointModel::JointModel(const JointConfig& config, Rng& rng)
       rwkv_(store_, config.rwkv, rng, "rwkv."),
       shared_(store_, config.slv, config.rwkv.n_embd, config.rwkv.n_layer, rng) {}
 
-Var JointModel::language_loss(const std::vector<std::vector<int>>& instructions,
-                              const Var& slv) const {
+Var JointModel::language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv,
+                              float token_loss_cap) const {
   const FramedSentences framed = frame_sentences(instructions);
   return ops::cross_entropy(rwkv_.forward(framed.inputs, shared_.language_inputs(slv)),
-                            framed.targets);
+                            framed.targets, token_loss_cap);
 }
 
 Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {

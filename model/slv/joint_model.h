@@ -2,6 +2,7 @@
 // latent variables, with the training losses (§4.4) and the control step.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "rwkv/rwkv.h"
@@ -63,8 +64,10 @@ class JointModel {
   // Teacher-forced: frames 0..T-2 predict frames 1..T-1 (sarnn.md §2), and the
   // RWKV, steered by the SLV, reconstructs each instruction. slv [B, dim].
   Losses losses(const SequenceBatch& batch, const Var& slv) const;
-  // The language term alone: mean token cross-entropy of the instructions under slv [B, dim].
-  Var language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv) const;
+  // The language term alone: mean token cross-entropy of the instructions under slv [B, dim],
+  // each token's counted at most at `token_loss_cap` (ops::cross_entropy).
+  Var language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv,
+                    float token_loss_cap = std::numeric_limits<float>::infinity()) const;
 
   // One step of motion generation from the current frame; `state` (from
   // satrrnn().initial_state) carries the LSTM across steps. `attention`, when

@@ -18,6 +18,7 @@
 #include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -71,6 +72,9 @@ struct JointArgs {
   std::vector<float> joint_min, joint_max;
   std::string dtype = "f32";
   ErOptions er;  // the bundle's defaults for serving
+  // Where the served regression starts: "zero" (the paper) or "tasks" (zero and each task's mean
+  // training SLV, ErOptions::starts).
+  std::string er_starts = "zero";
   Schedule schedule{"joint", 100, 10, false};
 };
 
@@ -183,7 +187,12 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
        << std::defaultfloat << std::setprecision(6)
        << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
-       << a.er.learning_rate << "\n";
+       << a.er.learning_rate << ", from "
+       << (a.er_starts == "tasks" ? "zero and each task's mean training SLV, the lowest loss kept"
+                                  : "zero");
+  if (a.er.token_loss_cap > 0)
+    card << ", each token's loss counted at most " << a.er.token_loss_cap;
+  card << "\n";
   if (!outcome.last.empty()) {
     std::ostringstream head, rule, values;
     for (const auto& [name, value] : outcome.last) {
@@ -197,6 +206,37 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
          << values.str() << "|\n";
   }
   return card.str();
+}
+
+// The meaning of a demonstration's canonical instruction; none for a dataset made elsewhere.
+std::optional<InstructionMeaning> meaning_of(const DatasetSequence& sequence) {
+  for (const InstructionMeaning& m : all_meanings()) {
+    if (canonical_instruction(m) == sequence.task) return m;
+  }
+  return std::nullopt;
+}
+
+// The error regression's further starts (ErOptions::starts): each task's mean training SLV, in
+// the order Lift, Roll, Stack, for the tasks the dataset has.
+std::vector<std::vector<float>> task_mean_slvs(const std::vector<DatasetSequence>& data,
+                                               const Tensor& slvs) {
+  const Index dim = slvs.shape[1];
+  std::vector<std::vector<float>> means;
+  for (InstructionTask task :
+       {InstructionTask::Lift, InstructionTask::Roll, InstructionTask::Stack}) {
+    std::vector<double> sum(size_t(dim), 0.0);
+    int count = 0;
+    for (size_t i = 0; i < data.size(); ++i) {
+      const std::optional<InstructionMeaning> m = meaning_of(data[i]);
+      if (!m || m->task != task) continue;
+      for (Index k = 0; k < dim; ++k) sum[size_t(k)] += slvs.data[Index(i) * dim + k];
+      ++count;
+    }
+    if (count == 0) continue;
+    std::vector<float>& mean = means.emplace_back();
+    for (double v : sum) mean.push_back(float(v / count));
+  }
+  return means;
 }
 
 // training_slvs.json beside the bundle's weights: the SLV each demonstration was given, with the
@@ -214,12 +254,10 @@ nlohmann::json training_slvs_json(const std::string& data_dir,
         {"task", ""},
         {"cube", ""},
         {"base", ""}};
-    for (const InstructionMeaning& m : all_meanings()) {
-      if (canonical_instruction(m) == data[i].task) {
-        entry["task"] = task_name(m.task);
-        entry["cube"] = m.cube;
-        entry["base"] = m.base;
-      }
+    if (const std::optional<InstructionMeaning> m = meaning_of(data[i])) {
+      entry["task"] = task_name(m->task);
+      entry["cube"] = m->cube;
+      entry["base"] = m->base;
     }
     const float* row = slvs.data.data() + static_cast<Index>(i) * dim;
     entry["slv"] = std::vector<float>(row, row + dim);
@@ -298,7 +336,9 @@ void run_joint(const JointArgs& a, const Common& common) {
   // a dataset prepared elsewhere, which leaves the defaults).
   nlohmann::json masks = nlohmann::json::object();
   if (stamp.is_object()) masks = mask_options_json(parse_mask_options(stamp.at("mask_options")));
-  const BundleInfo info{config, normalisation, a.er, masks,
+  ErOptions er = a.er;
+  if (a.er_starts == "tasks") er.starts = task_mean_slvs(data, trainer.slvs());
+  const BundleInfo info{config, normalisation, er, masks,
                         model_card(a, common, config, normalisation, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
@@ -466,6 +506,16 @@ int main(int argc, char** argv) {
       ->add_option("--er-lr", joint_args.er.learning_rate,
                    "The bundle's default error regression learning rate")
       ->check(CLI::Range(0.0, 1.0));
+  joint
+      ->add_option("--er-token-loss-cap", joint_args.er.token_loss_cap,
+                   "The bundle's cap on each token's cross-entropy in the error regression (0: "
+                   "none, as the paper)")
+      ->check(CLI::Range(0.0, 1000.0));
+  joint
+      ->add_option("--er-starts", joint_args.er_starts,
+                   "Where the bundle's error regression starts: zero (the paper) or tasks (also "
+                   "from each task's mean training SLV, keeping the run with the lowest loss)")
+      ->check(CLI::IsMember({"zero", "tasks"}));
   joint->add_option("--dtype", joint_args.dtype, "Weights of the bundle")
       ->check(CLI::IsMember({"f32", "f16"}));
   add_schedule(joint, joint_args.schedule)

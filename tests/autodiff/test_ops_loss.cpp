@@ -2,6 +2,9 @@
 // with padding rows.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "autodiff/gradcheck.h"
 
 namespace {
@@ -90,6 +93,51 @@ TEST(LossGrad, CrossEntropyPaddingRowsGetExactlyZeroGradient) {
   tape.backward(loss);
   ASSERT_TRUE(logits.has_grad());
   for (int j = 0; j < 4; ++j) EXPECT_EQ(logits.grad().data[4 + j], 0.f);
+}
+
+// A row whose loss is above the cap counts as the cap and gets no gradient; the
+// others keep their loss and gradient, still divided by every counted row.
+TEST(LossGrad, CrossEntropyCapsEachRowsLoss) {
+  Tensor x({3, 4});
+  x.data << 0, 0, 0, 0,  //
+      8, 0, 0, 0,        // target 1 costs about 8 nats, above the cap
+      1, 2, 3, 4;
+  const std::vector<int> targets = {2, 1, 3};
+  const float cap = 3;
+  const auto loss_and_grad = [&](float with_cap, Tensor& grad) {
+    Var logits(x, true);
+    slv::Tape tape;
+    Var loss;
+    {
+      slv::Recording on(tape);
+      loss = ops::cross_entropy(logits, targets, with_cap);
+    }
+    tape.backward(loss);
+    grad = logits.grad();
+    return loss.value().data[0];
+  };
+  Tensor capped, plain;
+  const float a = loss_and_grad(cap, capped);
+  const float b = loss_and_grad(std::numeric_limits<float>::infinity(), plain);
+  const float row0 = std::log(4.f),
+              row2 = std::log(1 + std::exp(-1.f) + std::exp(-2.f) + std::exp(-3.f));
+  EXPECT_NEAR(a, (row0 + cap + row2) / 3, 1e-5);
+  EXPECT_GT(b, a + 1);
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_EQ(capped.data[4 + j], 0.f) << j;
+    EXPECT_NE(plain.data[4 + j], 0.f) << j;
+    EXPECT_FLOAT_EQ(capped.data[j], plain.data[j]) << j;
+    EXPECT_FLOAT_EQ(capped.data[8 + j], plain.data[8 + j]) << j;
+  }
+}
+
+TEST(LossGrad, CrossEntropyBelowTheCapIsUnchanged) {
+  gc::Rng rng(118);
+  const std::vector<int> targets = {2, -1, 0, 4, 1, 3};
+  EXPECT_TRUE(gc::gradcheck(
+      {gc::wrt(rng.uniform({2, 3, 5}, -1.f, 1.f))},
+      [&](const Vars& v) { return ops::cross_entropy(v[0], targets, 10.f); },
+      [&](const Refs& r) { return ref::cross_entropy(r[0], targets); }));
 }
 
 }  // namespace

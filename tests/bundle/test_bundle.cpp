@@ -48,6 +48,8 @@ BundleInfo small_info() {
   info.er.learning_rate = 0.02;
   info.er.max_gradient_norm = 0.5;
   info.er.max_decoded_tokens = 12;
+  info.er.token_loss_cap = 6;
+  info.er.starts = {{0.125f, -0.5f, 3.0f}, {0.0f, 1e-7f, -2.0f}};
   info.mask_predictor = {{"threshold", 0.5}, {"colours", {"red", "green"}}};
   info.card =
       "# Model card\n\nTrained on nothing at all \xe2\x80\x94 a test.\r\n  no final newline";
@@ -107,6 +109,8 @@ void expect_same(const BundleInfo& a, const BundleInfo& b) {
   EXPECT_EQ(a.er.learning_rate, b.er.learning_rate);
   EXPECT_EQ(a.er.max_gradient_norm, b.er.max_gradient_norm);
   EXPECT_EQ(a.er.max_decoded_tokens, b.er.max_decoded_tokens);
+  EXPECT_EQ(a.er.token_loss_cap, b.er.token_loss_cap);
+  EXPECT_EQ(a.er.starts, b.er.starts);
   EXPECT_EQ(a.mask_predictor, b.mask_predictor);
   EXPECT_EQ(a.card, b.card);
 }
@@ -428,6 +432,24 @@ INSTANTIATE_TEST_SUITE_P(
                   "er.learning_rate must be a positive finite number"},
         Malformed{"NegativeIterations", [](json& d) { d["er"]["iterations"] = -1; },
                   "er.iterations must be a non-negative integer"},
+        Malformed{"NegativeTokenLossCap", [](json& d) { d["er"]["token_loss_cap"] = -1; },
+                  "er.token_loss_cap must be a non-negative finite number"},
+        Malformed{"StartsNotRows",
+                  [](json& d) {
+                    d["er"]["starts"] = {1, 2, 3};
+                  },
+                  "er.starts must be an array of arrays of finite numbers, got [1,2,3]"},
+        Malformed{"StartOfTheWrongSize",
+                  [](json& d) {
+                    d["er"]["starts"][1] = {1, 2};
+                  },
+                  "er.starts[1] has 2 values, slv.dim is 3"},
+        Malformed{"TooManyStarts",
+                  [](json& d) {
+                    d["er"]["starts"] = json::array();
+                    for (int i = 0; i < 65; ++i) d["er"]["starts"].push_back({0, 0, 0});
+                  },
+                  "er.starts has 65 SLVs, at most 64 are allowed"},
         Malformed{"BoundsOfTheWrongLength",
                   [](json& d) {
                     d["normalisation"]["joint_min"] = {0, 0, 0};

@@ -86,6 +86,14 @@ inline void parse_requests(const server::RequestBody& body) {
     check(r.er.learning_rate > 0 && r.er.learning_rate <= 1);
     check(r.er.max_gradient_norm >= 0 && r.er.max_gradient_norm <= 1000);
     check(r.er.max_decoded_tokens == model().er_defaults.max_decoded_tokens);
+    check(r.er.token_loss_cap >= 0 && r.er.token_loss_cap <= 1000);
+    check(r.er.starts.size() <= limits().max_er_starts);
+    check(size_t(r.er.iterations) * (1 + r.er.starts.size()) <=
+          size_t(limits().max_er_iterations));
+    for (const std::vector<float>& start : r.er.starts) {
+      check(Index(start.size()) == model().slv_dim);
+      for (float x : start) check(x >= -100 && x <= 100);
+    }
   } catch (const server::ApiError& e) {
     check_error(e);
   }

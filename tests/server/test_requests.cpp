@@ -62,6 +62,25 @@ TEST(Requests, JsonAndMultipartGiveTheSameRequest) {
   EXPECT_EQ(b.er.iterations, a.er.iterations);
 }
 
+TEST(Requests, ErStartsAndTokenCapOverrideTheModelsDefaults) {
+  const Limits limits;
+  ModelShape m = shape();
+  m.er_defaults.starts = {{1, 1, 1, 1, 1}};
+  m.er_defaults.token_loss_cap = 6;
+  json body = good_session();
+  EXPECT_EQ(regress_request(body_from_json(body.dump(), limits), m, limits).er.starts,
+            m.er_defaults.starts);
+  body["er"] = {{"starts", {{0.5, -1, 0, 2, 100}, {0, 0, 0, 0, -100}}}, {"token_loss_cap", 0}};
+  const RegressRequest r = regress_request(body_from_json(body.dump(), limits), m, limits);
+  EXPECT_EQ(r.er.starts,
+            (std::vector<std::vector<float>>{{0.5f, -1, 0, 2, 100}, {0, 0, 0, 0, -100}}));
+  EXPECT_EQ(r.er.token_loss_cap, 0);
+  body["er"] = {{"iterations", 33}, {"starts", {{0, 0, 0, 0, 0}, {1, 1, 1, 1, 1}}}};
+  EXPECT_EQ(regress_request(body_from_json(body.dump(), limits), m, limits).er.iterations, 33);
+  body["er"] = {{"starts", json::array()}};  // the paper's regression, from zero only
+  EXPECT_TRUE(regress_request(body_from_json(body.dump(), limits), m, limits).er.starts.empty());
+}
+
 TEST(Requests, ClientMasksAreThresholdedAtTheModelsSize) {
   const Limits limits;
   json body = good_session();
@@ -133,10 +152,13 @@ TEST(Requests, EveryBadBodyGetsItsStatusAndCode) {
                                  j["joints"] = {0, "1", 0};
                                }); }, 400,
        "invalid_field"},
-      {"a joint out of range", [] { return with([](json& j) {
-                                      j["joints"] = {3.1, 0, 0};  // range [-1, 1]
-                                    }); }, 400,
-       "invalid_field"},
+      {"a joint out of range",
+       [] {
+         return with([](json& j) {
+           j["joints"] = {3.1, 0, 0};  // range [-1, 1]
+         });
+       },
+       400, "invalid_field"},
       {"a huge joint", [] { return with([](json& j) {
                               j["joints"] = {1e300, 0, 0};
                             }); }, 400,
@@ -172,6 +194,40 @@ TEST(Requests, EveryBadBodyGetsItsStatusAndCode) {
       {"er learning rate zero",
        [] { return with([](json& j) {
               j["er"] = {{"learning_rate", 0}};
+            }); }, 400,
+       "invalid_field"},
+      {"er starts not a list of SLVs",
+       [] { return with([](json& j) {
+              j["er"] = {{"starts", {1, 2}}};
+            }); }, 400, "invalid_field"},
+      {"er start of the wrong size",
+       [] { return with([](json& j) {
+              j["er"] = {{"starts", {{0, 0, 0, 0}}}};
+            }); }, 400,
+       "invalid_field"},
+      {"er start out of range",
+       [] { return with([](json& j) {
+              j["er"] = {{"starts", {{0, 0, 0, 0, 101}}}};
+            }); }, 400,
+       "invalid_field"},
+      {"er starts too many",
+       [] {
+         return with([](json& j) {
+           j["er"] = {{"starts", json::array()}};
+           for (int i = 0; i < 5; ++i) j["er"]["starts"].push_back({0, 0, 0, 0, 0});
+         });
+       },
+       400, "invalid_field"},
+      {"er iterations times the starts too many",
+       [] {
+         return with([](json& j) {
+           j["er"] = {{"iterations", 34}, {"starts", {{0, 0, 0, 0, 0}, {1, 1, 1, 1, 1}}}};
+         });
+       },
+       400, "invalid_field"},
+      {"er token loss cap negative",
+       [] { return with([](json& j) {
+              j["er"] = {{"token_loss_cap", -1}};
             }); }, 400,
        "invalid_field"},
       {"er unknown option", [] { return with([](json& j) {

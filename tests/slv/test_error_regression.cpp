@@ -2,6 +2,8 @@
 // decoded instruction is the greedy continuation of the steered RWKV.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "slv/error_regression.h"
 #include "small_models.h"
 
@@ -69,6 +71,52 @@ TEST(ErrorRegression, ClipsTheGradientNorm) {
       EXPECT_GT(length, 0.5 * 1e-2);  // unclipped, the gradient here is longer than 1e-2
     }
   }
+}
+
+TEST(ErrorRegression, KeepsTheRunFromTheStartThatEndsLowest) {
+  Fixture f;
+  ErOptions options;
+  options.iterations = 3;
+  options.starts = {{1, -1, 0.5f, 0, 2}, {-0.3f, 0.2f, 0.1f, -2, 0}};
+  const ErResult r = error_regression(*f.model, f.input, options);
+  ASSERT_EQ(r.start_losses.size(), 3u);
+  const auto lowest = std::min_element(r.start_losses.begin(), r.start_losses.end());
+  EXPECT_EQ(r.start, lowest - r.start_losses.begin());
+  EXPECT_EQ(r.losses.back(), *lowest);
+  EXPECT_EQ(r.losses.size(), 4u);
+  // Each run is the plain regression from its start: the kept one from zero is the default's.
+  ErOptions from_zero = options;
+  from_zero.starts.clear();
+  const ErResult zero = error_regression(*f.model, f.input, from_zero);
+  ASSERT_EQ(zero.start_losses.size(), 1u);
+  EXPECT_EQ(zero.start_losses[0], r.start_losses[0]);
+  EXPECT_EQ(zero.start, 0);
+}
+
+TEST(ErrorRegression, WithoutIterationsTheSlvStaysZeroWhateverTheStarts) {
+  Fixture f;
+  ErOptions options;
+  options.iterations = 0;
+  options.starts = {{3, 3, 3, 3, 3}, {-1, 0.5f, 0, 0, 1}};
+  const ErResult r = error_regression(*f.model, f.input, options);
+  EXPECT_TRUE((r.slv.data == 0.0f).all());
+  EXPECT_EQ(r.start_losses.size(), 1u);
+  options.iterations = 1;
+  options.starts = {{1, 2}};
+  EXPECT_THROW(error_regression(*f.model, f.input, options), std::invalid_argument);
+}
+
+// With a cap below every token's loss, each token counts as the cap: the language term is the
+// cap whatever the SLV, and only the point term moves it.
+TEST(ErrorRegression, TokenLossCapBoundsTheLanguageTerm) {
+  Fixture f;
+  ErOptions options;
+  options.iterations = 2;
+  options.token_loss_cap = 1e-3;
+  const ErResult r = error_regression(*f.model, f.input, options);
+  for (float l : r.language_losses) EXPECT_NEAR(l, 1e-3f, 1e-6f);
+  options.token_loss_cap = 0;  // off
+  EXPECT_GT(error_regression(*f.model, f.input, options).language_losses[0], 0.1f);
 }
 
 TEST(ErrorRegression, RejectsInputsOfTheWrongSize) {

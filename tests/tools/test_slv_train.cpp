@@ -191,10 +191,31 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   ASSERT_EQ(log.size(), 2u);
   std::ostringstream joint_loss;
   joint_loss << log[1]["joint"].get<double>();
-  EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"),
-              HasSubstr("error regression defaults: 4 iterations, learning rate 0.015\n"));
+  EXPECT_THAT(
+      read(dir_ / "resumed/bundle/card.md"),
+      HasSubstr("error regression defaults: 4 iterations, learning rate 0.015, from zero\n"));
   EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"), HasSubstr("## Last epoch"));
   EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"), HasSubstr("| " + joint_loss.str() + " "));
+  const json paper = json::parse(read(dir_ / "resumed/bundle/config.json"))["er"];
+  EXPECT_EQ(paper["starts"], json::array());
+  EXPECT_EQ(paper["token_loss_cap"], 0);
+
+  // The regression's further starts: each task's mean training SLV, here each task's one
+  // sequence, in the order Lift, Roll, Stack.
+  ASSERT_EQ(run(joint("resumed", 2, "--resume --er-starts tasks --er-token-loss-cap 6")), 0)
+      << err_;
+  const json er = json::parse(read(dir_ / "resumed/bundle/config.json"))["er"];
+  const json slvs = json::parse(read(dir_ / "resumed/bundle/training_slvs.json"))["sequences"];
+  ASSERT_EQ(er["starts"].size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    for (size_t k = 0; k < 5; ++k) {
+      EXPECT_FLOAT_EQ(er["starts"][i][k].get<float>(), slvs[i]["slv"][k].get<float>()) << i;
+    }
+  }
+  EXPECT_EQ(er["token_loss_cap"], 6);
+  EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"),
+              HasSubstr("from zero and each task's mean training SLV, the lowest loss kept, each "
+                        "token's loss counted at most 6\n"));
 }
 
 TEST_F(SlvTrain, JointBoundsComeFromThePreparedDatasetOrElseFromTheCommandLine) {
