@@ -21,17 +21,9 @@ services:
     read_only: true
     tmpfs: [/tmp]
     # The image's HEALTHCHECK asks for liveness, which holds while the model is still loading;
-    # the eval job checks /v2/health/ready once and gives up, so healthy here means ready. The
-    # image has no curl: bash's /dev/tcp does the GET (the port is the container's, 8080).
+    # the eval job checks /v2/health/ready once and gives up, so healthy here means ready.
     healthcheck:
-      test:
-        - CMD
-        - bash
-        - -c
-        - >-
-          exec 3<>/dev/tcp/127.0.0.1/8080 &&
-          printf 'GET /v2/health/ready HTTP/1.0\r\n\r\n' >&3 &&
-          read -r _ status _ <&3 && [ "$$status" = 200 ]
+      test: ["CMD", "/opt/slv/bin/slv-server", "--healthcheck", "--ready"]
       interval: 5s
       timeout: 3s
       retries: 3
@@ -39,9 +31,10 @@ services:
     # SIGTERM, then the drain: SLV_DRAIN_SECONDS (5) of refusing new sessions, then the listener
     # closes and listen() returns once requests in flight are answered and idle keep-alive
     # connections time out (10 s). A request is bounded by the read and write timeouts (5 + 5 s)
-    # and its model call (at most 100 ER iterations, about 0.15 s, behind at most 16 queued
-    # calls, about 2.5 s): 5 + 10 + 10 + 2.5 s < 30 s. Compose's default is only 10 s.
-    stop_grace_period: 30s
+    # and its model call: at most 100 ER iterations over all its runs, 1.2 s with a 500-byte
+    # instruction on a 2-vCPU VM, behind at most 16 queued calls, 19 s. 5 + 10 + 10 + 19 s < 50 s;
+    # Compose's default is only 10 s.
+    stop_grace_period: 50s
     restart: unless-stopped
 
   eval:

@@ -4,7 +4,7 @@
 //
 // Every flag has an environment variable (SLV_PORT, SLV_MODEL, ...); `slv-server --help` lists
 // them. `slv-server --healthcheck` asks a running server on the same host and port whether it is
-// live, for container health checks without curl.
+// live (with --ready: ready), for container health checks without curl.
 // First: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen headers parsed after it.
 #include "server/http_server.h"
 // clang-format off
@@ -31,13 +31,14 @@ struct Flags {
   double drain_seconds = 2;
   int session_ttl_seconds = 600;
   bool healthcheck = false;
+  bool ready = false;  // the health check asks for readiness, not liveness
 };
 
 int healthcheck(const Flags& f) {
   httplib::Client client(f.http.host == "0.0.0.0" ? "127.0.0.1" : f.http.host, f.http.port);
   client.set_connection_timeout(2, 0);
   client.set_read_timeout(2, 0);
-  const auto res = client.Get("/v2/health/live");
+  const auto res = client.Get(f.ready ? "/v2/health/ready" : "/v2/health/live");
   return res && res->status == 200 ? 0 : 1;
 }
 
@@ -154,6 +155,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 300.0));
   app.add_flag("--healthcheck", f.healthcheck,
                "Ask the server at --host:--port whether it is live; exit 0 if so, 1 if not");
+  app.add_flag("--ready", f.ready,
+               "With --healthcheck: ask whether it is ready (the model loaded, not draining)");
   CLI11_PARSE(app, argc, argv);
   if (f.healthcheck) return healthcheck(f);
   return serve(f);

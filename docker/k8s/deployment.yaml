@@ -16,9 +16,9 @@ spec:
     spec:
       # SIGTERM starts the server's own drain (readiness 503 at once, listener closed after
       # SLV_DRAIN_SECONDS, in-flight requests answered), so no preStop sleep is needed. Worst
-      # case: 5 s drain + 10 s idle keep-alive + 5 + 5 s read/write timeouts + ~2.5 s of queued
-      # model calls < 30 s.
-      terminationGracePeriodSeconds: 30
+      # case: 5 s drain + 10 s idle keep-alive + 5 + 5 s read/write timeouts + 19 s of queued
+      # model calls (16 of 1.2 s: 100 ER iterations on a 500-byte instruction) < 50 s.
+      terminationGracePeriodSeconds: 50
       automountServiceAccountToken: false
       securityContext:
         runAsNonRoot: true

@@ -8,8 +8,10 @@
 #include <gmock/gmock.h>
 // clang-format on
 #include <signal.h>
+#include <sys/wait.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <future>
 #include <thread>
 
@@ -155,6 +157,29 @@ TEST(HttpDrain, SigtermKeepsStepsGoingRefusesNewSessionsAnswersTheRequestInFligh
   EXPECT_THAT(reply, testing::StartsWith("HTTP/1.1 200"));
   EXPECT_EQ(exit_status.get(), 0);
   EXPECT_THAT(server.log(), HasSubstr("\"message\":\"stopped\""));
+}
+
+// `slv-server --healthcheck [--ready]`, the container's probe: exit 0 when the server at the port
+// answers 200 on /v2/health/live (or /ready), 1 otherwise.
+int healthcheck(int port, bool ready) {
+  const std::string command = std::string(SLV_SERVER_EXE) + " --healthcheck --port " +
+                              std::to_string(port) + (ready ? " --ready" : "") + " 2>/dev/null";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(HttpHealthcheck, TheBinaryAsksALiveOrReadyServer) {
+  ServedModel served("http_healthcheck", {}, 1.0);
+  ASSERT_TRUE(served.ready());
+  ServerProcess& server = served.process();
+  EXPECT_EQ(healthcheck(server.port(), false), 0);
+  EXPECT_EQ(healthcheck(server.port(), true), 0);
+  auto exit_status = std::async(std::launch::async, [&] { return server.terminate_and_wait(); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // draining: live, not ready
+  EXPECT_EQ(healthcheck(server.port(), false), 0);
+  EXPECT_EQ(healthcheck(server.port(), true), 1);
+  EXPECT_EQ(exit_status.get(), 0);
+  EXPECT_EQ(healthcheck(server.port(), false), 1) << "no server on the port any more";
 }
 
 }  // namespace
