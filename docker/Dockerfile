@@ -19,24 +19,24 @@ ARG SLV_MARCH=x86-64-v2
 WORKDIR /src
 # The script first and alone, so that its layer (the whole toolchain) survives source edits.
 COPY scripts/install-deps.sh scripts/
-RUN scripts/install-deps.sh
+RUN scripts/install-deps.sh --compile
 COPY . .
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLV_NATIVE=OFF \
       -DSLV_TESTS=OFF -DSLV_BENCH=OFF -DCMAKE_CXX_FLAGS="-march=${SLV_MARCH}" \
  && cmake --build build --target slv-server slv-sim \
  && strip build/server/slv-server build/sim_client/slv-sim
 
-# ---- runtime: shared libraries only, and the unprivileged user -----------------------------
+# ---- runtime: the unprivileged user; each image below adds only the libraries it needs -------
 FROM ${BASE} AS runtime
-COPY scripts/install-deps.sh /tmp/install-deps.sh
-RUN /tmp/install-deps.sh --runtime \
- && apt-get clean && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh \
- && groupadd --system --gid 10001 slv \
+COPY scripts/install-deps.sh /usr/local/lib/slv/install-deps.sh
+RUN groupadd --system --gid 10001 slv \
  && useradd --system --uid 10001 --gid 10001 --no-create-home --home-dir /nonexistent \
       --shell /usr/sbin/nologin slv
 
 # ---- sim: slv-sim with its MuJoCo scene ----------------------------------------------------
 FROM runtime AS sim
+RUN /usr/local/lib/slv/install-deps.sh --runtime-sim \
+ && apt-get clean && rm -rf /var/lib/apt/lists/* /usr/local/lib/slv
 COPY --from=build /src/build/sim_client/slv-sim /opt/slv/bin/
 # slv-sim's default scene path is compiled in as the build's source folder
 # (SLV_SIM_ASSETS_DIR=/src/sim_client/assets); the entrypoint names the installed copy with the
@@ -53,6 +53,8 @@ CMD ["--help"]
 # ---- server (last, so the default target): slv-server and the shipped model ---------------
 # The server needs no scene assets (server/ and model/ never touch MuJoCo).
 FROM runtime AS server
+RUN /usr/local/lib/slv/install-deps.sh --runtime \
+ && apt-get clean && rm -rf /var/lib/apt/lists/* /usr/local/lib/slv
 COPY --from=build /src/build/server/slv-server /opt/slv/bin/
 COPY models/default/ /opt/slv/models/default/
 # The server binds 127.0.0.1 unless told otherwise; in a container it must take every interface.

@@ -1,5 +1,5 @@
 #!/bin/sh
-# DRAFT, never run yet. Proves the server image on a bookworm machine without a Docker engine:
+# Proves the server image on a bookworm machine without a Docker engine:
 # a debian:bookworm base from debootstrap, docker/Dockerfile's server target built by buildah
 # (chroot isolation), the image's root file system exported and slv-server started in it with
 # chroot as the image's user, then one session and one step through curl. Prints the image size
@@ -26,15 +26,10 @@ fail() { echo "prove: $*" >&2; exit 1; }
 [ "$(id -u)" -eq 0 ] || fail "run as root: debootstrap, buildah's chroot isolation and chroot need it"
 [ -f models/default/config.json ] || fail "no models/default (scripts/train-default.sh makes it)"
 
-# ---- tools: package names belong in scripts/install-deps.sh, in a --container mode
-container_packages="podman buildah debootstrap debian-archive-keyring"
-if grep -q -e '--container' scripts/install-deps.sh; then
-  scripts/install-deps.sh --container
-else
-  say "scripts/install-deps.sh has no --container mode yet; it would install: $container_packages"
-fi
+# ---- tools (their packages are named in scripts/install-deps.sh)
+scripts/install-deps.sh --container
 for tool in podman buildah debootstrap chroot curl jq findmnt; do
-  command -v "$tool" >/dev/null || fail "no $tool (packages: $container_packages curl jq)"
+  command -v "$tool" >/dev/null || fail "no $tool after scripts/install-deps.sh --container"
 done
 
 # ---- the work folder and its clean-up
@@ -86,6 +81,9 @@ deb $mirror bookworm-updates main
 deb $security bookworm-security main
 EOF
 rm -f "${base:?}/etc/resolv.conf"
+# Nor package caches, as Docker's debian images have none (the builds run apt-get update).
+rm -rf "${base:?}"/var/cache/apt/archives/*.deb "${base:?}"/var/lib/apt/lists/*
+say "base: $(du -sh --apparent-size "$base" | cut -f1)"
 tar -C "$base" --numeric-owner -c . | podman import - debian:bookworm >/dev/null
 
 # ---- 2. the server image, built as docker/Dockerfile says (niced: training may hold the CPUs)
@@ -110,8 +108,9 @@ rm -f "${work:?}/rootfs.tar"
 # image's ENV, and env -i keeps the host's SLV_* out: the flags name host, port and model.
 say "slv-server in $rootfs on $url"
 log=$work/server.log
+chroot=$(command -v chroot)  # in /usr/sbin, which the server's PATH leaves out
 t0=$(date +%s.%N)
-env -i PATH=/usr/bin:/bin chroot --userspec=10001:10001 "$rootfs" /opt/slv/bin/slv-server \
+env -i PATH=/usr/bin:/bin "$chroot" --userspec=10001:10001 "$rootfs" /opt/slv/bin/slv-server \
   --host 127.0.0.1 --port "$port" --model /opt/slv/models/default --drain-seconds 1 2>"$log" &
 pid=$!
 i=0

@@ -3,13 +3,16 @@
 # This is the only place package names live: the README, .ci/run and the
 # Dockerfile all call this script. It is idempotent and non-interactive.
 #
-#   scripts/install-deps.sh            build + test + run dependencies
-#   scripts/install-deps.sh --runtime  only the shared libraries a built binary needs
+#   scripts/install-deps.sh              build + test + run dependencies
+#   scripts/install-deps.sh --compile    only what building slv-server and slv-sim needs (the
+#                                        container image's build stage)
+#   scripts/install-deps.sh --runtime    only the shared libraries a built slv-server needs
+#   scripts/install-deps.sh --runtime-sim  those and the ones slv-sim needs besides
+#   scripts/install-deps.sh --container  the tools docker/prove.sh builds and runs the image with
 set -eu
 
-build_packages="
-  build-essential g++ cmake ninja-build pkg-config git ca-certificates
-  clang libclang-rt-14-dev
+compile_packages="
+  build-essential g++ cmake ninja-build pkg-config ca-certificates
   libeigen3-dev
   nlohmann-json3-dev
   libcpp-httplib-dev
@@ -17,6 +20,10 @@ build_packages="
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libmujoco-dev
   libegl-dev libegl-mesa0 libgl1-mesa-dri
+"
+
+build_packages="$compile_packages
+  git clang libclang-rt-14-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev curl jq wrk
   python3 python3-matplotlib python3-numpy python3-pil
@@ -24,13 +31,29 @@ build_packages="
 
 runtime_packages="
   libcpp-httplib0.11 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libgomp1
-  libmujoco2.2.2 libegl1 libegl-mesa0 libgl1-mesa-dri ca-certificates
+  ca-certificates
 "
 
-packages=$build_packages
-if [ "${1:-}" = "--runtime" ]; then
-  packages=$runtime_packages
-fi
+# slv-sim also simulates and renders (headless EGL through Mesa).
+sim_runtime_packages="$runtime_packages
+  libmujoco2.2.2 libegl1 libegl-mesa0 libgl1-mesa-dri
+"
+
+container_packages="
+  podman buildah debootstrap debian-archive-keyring curl jq
+"
+
+case "${1:-}" in
+  "") packages=$build_packages ;;
+  --compile) packages=$compile_packages ;;
+  --runtime) packages=$runtime_packages ;;
+  --runtime-sim) packages=$sim_runtime_packages ;;
+  --container) packages=$container_packages ;;
+  *)
+    echo "install-deps: unknown option $1 (--compile, --runtime, --runtime-sim or --container)" >&2
+    exit 2
+    ;;
+esac
 
 missing=""
 for p in $packages; do
