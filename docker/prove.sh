@@ -2,14 +2,15 @@
 # Proves the server image on a bookworm machine without a Docker engine:
 # a debian:bookworm base from debootstrap, docker/Dockerfile's server target built by buildah
 # (chroot isolation), the image's root file system exported and slv-server started in it with
-# chroot as the image's user, then one session and one step through curl. Prints the image size
-# and the seconds from start to ready.
+# chroot as the image's user, then one session and one step through curl; then the simulator
+# image's evaluation job against it, shortened. Prints the image sizes and the seconds from
+# start to ready.
 #
 #   docker/prove.sh    as root; PORT (18080), MIRROR, SECURITY_MIRROR override the defaults
 #
 # What it makes lives in one mktemp -d folder under /var/tmp, deleted at exit, but only when
-# nothing is mounted below it. It leaves two images in podman's storage:
-#   podman rmi localhost/slv-server:proof localhost/debian:bookworm
+# nothing is mounted below it. It leaves three images in podman's storage:
+#   podman rmi localhost/slv-server:proof localhost/slv-sim:proof localhost/debian:bookworm
 set -eu
 cd "$(dirname "$0")/.."
 
@@ -86,22 +87,31 @@ rm -rf "${base:?}"/var/cache/apt/archives/*.deb "${base:?}"/var/lib/apt/lists/*
 say "base: $(du -sh --apparent-size "$base" | cut -f1)"
 tar -C "$base" --numeric-owner -c . | podman import - debian:bookworm >/dev/null
 
-# ---- 2. the server image, built as docker/Dockerfile says (niced: training may hold the CPUs)
-say "buildah bud --target server"
-nice -n 10 buildah bud --isolation chroot --format docker --pull-never \
-  --build-arg BASE=localhost/debian:bookworm --ignorefile docker/Dockerfile.dockerignore \
-  -f docker/Dockerfile --target server -t slv-server:proof .
-size=$(podman image inspect --format '{{.Size}}' localhost/slv-server:proof)
+# ---- 2. the images, built as docker/Dockerfile says (niced: training may hold the CPUs).
+# --layers keeps the stages' layers, so the second image reuses the build stage of the first.
+build_image() {  # TARGET: the image localhost/slv-TARGET:proof
+  say "buildah bud --target $1"
+  nice -n 10 buildah bud --isolation chroot --format docker --layers --pull-never \
+    --build-arg BASE=localhost/debian:bookworm --ignorefile docker/Dockerfile.dockerignore \
+    -f docker/Dockerfile --target "$1" -t "slv-$1:proof" .
+}
 
-# ---- 3. its root file system, to run without a container engine (never started, so no network)
-ctr=$(podman create --network none localhost/slv-server:proof)
-podman export -o "$work/rootfs.tar" "$ctr"
-podman rm "$ctr" >/dev/null
-ctr=""
+# ---- 3. an image's root file system, to run without a container engine (never started, so
+# no network)
+export_rootfs() {  # IMAGE DIR
+  ctr=$(podman create --network none "$1")
+  podman export -o "$work/rootfs.tar" "$ctr"
+  podman rm "$ctr" >/dev/null
+  ctr=""
+  mkdir "$2"
+  tar -C "$2" --numeric-owner -xf "$work/rootfs.tar"
+  rm -f "${work:?}/rootfs.tar"
+}
+
+build_image server
+size=$(podman image inspect --format '{{.Size}}' localhost/slv-server:proof)
 rootfs=$work/rootfs
-mkdir "$rootfs"
-tar -C "$rootfs" --numeric-owner -xf "$work/rootfs.tar"
-rm -f "${work:?}/rootfs.tar"
+export_rootfs localhost/slv-server:proof "$rootfs"
 
 # ---- 4. slv-server in it as uid 10001, with no /proc and no /dev mounted (the code reads
 # neither, as far as a reading shows; a failure here says otherwise). chroot applies none of the
@@ -139,7 +149,24 @@ code=$(curl -s -o "$work/step.json" -w '%{http_code}' -F image=@"$frame" -F join
 jq -e '(.joint_targets | length == 8 and all(type == "number")) and (.step | type == "number")' \
   "$work/step.json" >/dev/null || fail "POST /v1/sessions/$id/step: $(cat "$work/step.json")"
 
-# ---- 6. SIGTERM drains and exits 0
+# ---- 6. the simulator image's job of docker/compose.yaml, shortened: one episode per task and
+# case with ER, 20 control steps each, through the server above. As the server, it runs with no
+# /proc and no /dev, and chroot applies none of the image's ENV (MESA_SHADER_CACHE_DISABLE).
+build_image sim
+sim_size=$(podman image inspect --format '{{.Size}}' localhost/slv-sim:proof)
+simfs=$work/simfs
+export_rootfs localhost/slv-sim:proof "$simfs"
+say "slv-sim eval in $simfs against $url"
+env -i PATH=/usr/bin:/bin MESA_SHADER_CACHE_DISABLE=true "$chroot" --userspec=10001:10001 \
+  "$simfs" /opt/slv/bin/slv-sim --scene /opt/slv/share/assets/panda_scene.xml eval \
+  --server "$url" --out /results --episodes 1 --step-limit 20 --conditions er ||
+  fail "slv-sim eval in the sim image failed"
+jq -e '.episodes == 6 and (.model_versions | length == 1)' "$simfs/results/summary.json" \
+  >/dev/null || fail "slv-sim eval: $(cat "$simfs/results/summary.json")"
+jq -s -e 'length == 6 and all(has("error") | not)' "$simfs"/results/episodes/er/*.json \
+  >/dev/null || fail "slv-sim eval: an episode failed to run (results/episodes/er/*.json)"
+
+# ---- 7. SIGTERM drains and exits 0
 kill -TERM "$pid"
 rc=0
 wait "$pid" || rc=$?
@@ -147,5 +174,6 @@ pid=""
 [ "$rc" -eq 0 ] || { cat "$log" >&2; fail "slv-server exited $rc after SIGTERM"; }
 
 say "image localhost/slv-server:proof: $size bytes ($(numfmt --to=iec "$size"))"
+say "image localhost/slv-sim:proof: $sim_size bytes ($(numfmt --to=iec "$sim_size"))"
 say "start to ready: $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }') s"
-say "session $id created, one step answered, exit 0 after SIGTERM"
+say "session $id created, one step answered, 6 slv-sim episodes, exit 0 after SIGTERM"
