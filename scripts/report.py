@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The analysis of the model (the paper's section V-B) as images; docs/report.md.
 
-  scripts/report.py --model BUNDLE --eval EVAL --trace TRACES --out DIR
+  scripts/report.py --model BUNDLE --eval EVAL --trace TRACES --out DIR [--gif-every N]
 
 BUNDLE  the model bundle; its training_slvs.json (written by slv-train) holds the SLV of every
         training sequence. Without it the SLV figure shows the ER's SLVs alone, with a note.
@@ -356,7 +356,7 @@ def fig5_frames(traces, out, columns=8):
     plt.close(fig)
 
 
-def episode_gif(trace, out):
+def episode_gif(trace, out, every):
     count, steps = int(trace["frames"]["count"]), trace["steps"]
     video = trace["frames"].get("video")
     fig, axes = plt.subplots(1, 2 if video else 1, figsize=(8, 3.6) if video else (3.6, 3.9),
@@ -387,8 +387,11 @@ def episode_gif(trace, out):
         return []
 
     fig.tight_layout(rect=(0, 0, 1, 0.92))
-    movie = animation.FuncAnimation(fig, update, frames=count, blit=False)
-    movie.save(out / f"episode_{trace['id']}.gif", writer=animation.PillowWriter(fps=10), dpi=80)
+    # Every `every`-th frame at a tenth of `every` frames per second: the control rate is 10 Hz,
+    # so the GIF keeps real time with fewer frames.
+    movie = animation.FuncAnimation(fig, update, frames=range(0, count, every), blit=False)
+    movie.save(out / f"episode_{trace['id']}.gif", writer=animation.PillowWriter(fps=10 / every),
+               dpi=80)
     plt.close(fig)
 
 
@@ -398,7 +401,11 @@ def main(argv=None):
     parser.add_argument("--eval", required=True, help="slv-sim eval (or run) output folder")
     parser.add_argument("--trace", required=True, help="slv-sim trace output folder")
     parser.add_argument("--out", required=True, help="folder for the PNGs and GIFs")
+    parser.add_argument("--gif-every", type=int, default=1, metavar="N",
+                        help="GIFs show every N-th frame, in real time (default 1: every frame)")
     args = parser.parse_args(argv)
+    if args.gif_every < 1:
+        parser.error("--gif-every must be at least 1")
     try:
         training = load_training_slvs(args.model)
         er = load_er_results(args.eval)
@@ -413,7 +420,7 @@ def main(argv=None):
         fig10_attention(traces, out)
         fig5_frames(traces, out)
         for t in first_per_task(traces):
-            episode_gif(t, out)
+            episode_gif(t, out, args.gif_every)
     except InputError as e:
         sys.exit(f"report.py: {e}")
     if training is None:

@@ -265,6 +265,29 @@ TEST_F(Traces, TheReportWritesEveryFigureAsAPngAndAGifPerEpisode) {
     EXPECT_EQ(read(out / png), read(dir_ / "again" / png)) << png;
 }
 
+TEST_F(Traces, TheReportsGifsCanKeepEveryNthFrame) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log"))
+      << "python3-matplotlib is not installed for " << python();
+  write_evaluation(dir_ / "eval");
+  const std::string all = report_command(dir_, dir_ / "eval", dir_ / "all");
+  const std::string third = report_command(dir_, dir_ / "eval", dir_ / "third") + " --gif-every 3";
+  ASSERT_EQ(run(all, dir_ / "all.log"), 0) << read(dir_ / "all.log");
+  ASSERT_EQ(run(third, dir_ / "third.log"), 0) << read(dir_ / "third.log");
+  // Frames 0, 3, 6, ...: a third of them, rounded up.
+  const std::string frames_check =
+      python() +
+      " -c 'import sys; from PIL import Image; a, b = (Image.open(p).n_frames for p in "
+      "sys.argv[1:]); print(a, b); sys.exit(0 if a > 3 and b == -(-a // 3) else 1)' " +
+      (dir_ / "all" / "episode_lift-0.gif").string() + " " +
+      (dir_ / "third" / "episode_lift-0.gif").string();
+  EXPECT_EQ(run(frames_check, dir_ / "frames.log"), 0) << read(dir_ / "frames.log");
+  EXPECT_NE(
+      run(report_command(dir_, dir_ / "eval", dir_ / "none") + " --gif-every 0", dir_ / "zero.log"),
+      0);
+  EXPECT_NE(read(dir_ / "zero.log").find("--gif-every must be at least 1"), std::string::npos)
+      << read(dir_ / "zero.log");
+}
+
 TEST_F(Traces, TheReportNamesAMissingOrMalformedInput) {
   ASSERT_TRUE(has_plotting(dir_ / "py.log"))
       << "python3-matplotlib is not installed for " << python();
