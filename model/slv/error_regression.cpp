@@ -123,7 +123,7 @@ ErResult error_regression(JointModel& model, const ErInput& input, const ErOptio
   for (const std::vector<float>& values : options.iterations > 0 ? options.starts : none) {
     if (Index(values.size()) != dim) {
       throw std::invalid_argument("an error regression start has " + std::to_string(values.size()) +
-                                  " values, the SLV " + std::to_string(dim));
+                                  " values where the SLV has " + std::to_string(dim));
     }
     Tensor t({1, dim});
     for (Index k = 0; k < dim; ++k) t.data[k] = values[size_t(k)];
