@@ -12,7 +12,7 @@
 # and tags it debian:bookworm).
 ARG BASE=debian:bookworm
 
-# ---- build: the same install script and CMake configure as scripts/serve.sh and CI ----------
+# ---- build: the install script's --compile packages, and the project's CMake configure ------
 FROM ${BASE} AS build
 # Portable code instead of -march=native; x86-64-v3 (AVX2, FMA) suits most current servers.
 ARG SLV_MARCH=x86-64-v2

@@ -165,8 +165,8 @@ ErOptions er_field(const RequestBody& body, const ModelShape& m, const Limits& l
   const size_t runs = 1 + er.starts.size();
   if (er.iterations > 0 && size_t(er.iterations) * runs > size_t(limits.max_er_iterations))
     bad("invalid_field", "er.iterations (" + std::to_string(er.iterations) + ") times the " +
-                             std::to_string(runs) + " starts must be at most " +
-                             std::to_string(limits.max_er_iterations));
+                             std::to_string(runs) + " runs (from zero and each start) must be " +
+                             "at most " + std::to_string(limits.max_er_iterations));
   return er;
 }
 
