@@ -3,15 +3,14 @@
 // (chunked, compressed, oversized, unlengthed) get their exact status and code, and the server
 // answers afterwards; SIGTERM drains: readiness falls, new sessions are refused, the request in
 // flight is answered, and the process exits 0.
+#include "exit_status.h"
 #include "served_model.h"
 // clang-format off
 #include <gmock/gmock.h>
 // clang-format on
 #include <signal.h>
-#include <sys/wait.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <future>
 #include <thread>
 
@@ -164,8 +163,7 @@ TEST(HttpDrain, SigtermKeepsStepsGoingRefusesNewSessionsAnswersTheRequestInFligh
 int healthcheck(int port, bool ready) {
   const std::string command = std::string(SLV_SERVER_EXE) + " --healthcheck --port " +
                               std::to_string(port) + (ready ? " --ready" : "") + " 2>/dev/null";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::exit_status(command);
 }
 
 TEST(HttpHealthcheck, TheBinaryAsksALiveOrReadyServer) {

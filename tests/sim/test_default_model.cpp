@@ -4,16 +4,15 @@
 // names the served model, and that the regression decodes an instruction of the right task.
 // Success in the physics is recorded, not required: the README's table reports the rates.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 
 #include "bundle/bundle.h"
 #include "evaluation.h"
+#include "exit_status.h"
 #include "io/sha256.h"
 #include "sim/result_files.h"
 #include "text/instruction_reading.h"
@@ -53,8 +52,7 @@ TEST(DefaultModel, OneEpisodePerTaskWithTheRegressionThroughTheServer) {
       std::string(SLV_SIM_EXE) + " eval --server " + url + " --out " + (dir / "eval").string() +
       " --spec " + (dir / "spec.in.json").string() + " --conditions er > " +
       (dir / "stdout.txt").string() + " 2> " + (dir / "stderr.txt").string();
-  const int status = std::system(command.c_str());
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_text(dir / "stderr.txt");
+  ASSERT_EQ(test::exit_status(command), 0) << read_text(dir / "stderr.txt");
 
   const std::string version = sha256_hex(read_text(kBundle / "model.safetensors"));
   const int er_iterations = config_from_json(read_text(kBundle / "config.json")).info.er.iterations;

@@ -3,16 +3,15 @@
 // end against the real slv-server with a random model of the default architecture (one episode
 // per cell, a short step limit), and against no server at all.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <sstream>
 
 #include "evaluation.h"
+#include "exit_status.h"
 #include "http_policy.h"
 #include "sim/result_files.h"
 #include "sim/served_sim_model.h"
@@ -141,10 +140,10 @@ class EvaluationCli : public testing::Test {
   static int slv_sim(const std::string& args, std::string* out, std::string* err) {
     const std::string command = std::string(SLV_SIM_EXE) + " " + args + " > " + dir_ +
                                 "/stdout.txt 2> " + dir_ + "/stderr.txt";
-    const int status = std::system(command.c_str());
+    const int status = test::exit_status(command);
     *out = read_text(dir_ + "/stdout.txt");
     *err = read_text(dir_ + "/stderr.txt");
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return status;
   }
   static std::string url() { return "http://127.0.0.1:" + std::to_string(server_->port()); }
 

@@ -7,12 +7,12 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
 
 #include "bundle/bundle.h"
+#include "exit_status.h"
 #include "http_policy.h"
 #include "runner.h"
 #include "sim/served_sim_model.h"
@@ -94,7 +94,7 @@ TEST_F(HttpPolicyEpisodes, TheReadmeServerExamplesRunAsWritten) {
 
   const std::string command =
       "cd " SLV_SOURCE_DIR " && bash " + dir_ + "/examples.sh > " + dir_ + "/examples.out 2>&1";
-  const int status = std::system(command.c_str());
+  const int status = test::exit_status(command);
   std::ifstream out_file(dir_ + "/examples.out");
   const std::string out{std::istreambuf_iterator<char>(out_file), {}};
   EXPECT_EQ(status, 0) << out;

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "exit_status.h"
 #include "local_policy.h"
 #include "runner.h"
 #include "sim/served_sim_model.h"
@@ -42,8 +43,7 @@ std::string read(const fs::path& path) {
 
 // Runs a command line, its output into `log`; the exit status.
 int run(const std::string& command, const fs::path& log) {
-  const int status = std::system((command + " > " + log.string() + " 2>&1").c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::exit_status(command + " > " + log.string() + " 2>&1");
 }
 
 class Traces : public testing::Test {

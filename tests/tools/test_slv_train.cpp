@@ -3,7 +3,6 @@
 // with exit code 1.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -14,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "exit_status.h"
 #include "text/paraphrase.h"
 #include "train/dataset.h"
 #include "train/demonstrations.h"
@@ -54,10 +54,10 @@ class SlvTrain : public testing::Test {
   int run(const std::string& args) {
     const std::string command =
         "cd '" + dir_.string() + "' && '" SLV_TRAIN_EXE "' " + args + " >stdout.txt 2>stderr.txt";
-    const int status = std::system(command.c_str());
+    const int status = test::exit_status(command);
     out_ = read(dir_ / "stdout.txt");
     err_ = read(dir_ / "stderr.txt");
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return status;
   }
 
   // The text corpus, three sequences of four random 64x64 frames with two instructions each, a
