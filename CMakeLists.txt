@@ -40,11 +40,14 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(OpenMP REQUIRED)
-# Debian's split OpenCV packages (core, imgproc, imgcodecs) ship neither a CMake
-# package nor a pkg-config file: find the headers and libraries directly.
+# Debian's split OpenCV packages (core, imgproc) ship neither a CMake package nor a pkg-config
+# file: find the headers and libraries directly. Images are decoded with libpng and libjpeg-turbo,
+# not OpenCV's imgcodecs, whose dependencies (GDAL among them) would fill most of a server image.
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 set(OpenCV_LIBS)
-foreach(part core imgproc imgcodecs)
+foreach(part core imgproc)
   find_library(OpenCV_${part}_LIBRARY opencv_${part} REQUIRED)
   list(APPEND OpenCV_LIBS ${OpenCV_${part}_LIBRARY})
 endforeach()

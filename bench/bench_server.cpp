@@ -29,11 +29,11 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "io/base64.h"
+#include "perception/image.h"
 
 namespace {
 
@@ -75,8 +75,10 @@ std::string frame_png(int seed) {
   cv::rectangle(image, {10 + seed % 8, 30}, {18 + seed % 8, 38}, cv::Scalar(40, 40, 200),
                 cv::FILLED);
   cv::rectangle(image, {40, 34}, {48, 42}, cv::Scalar(200, 60, 40), cv::FILLED);
-  std::vector<uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
+  cv::Mat rgb;
+  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);  // the colours above are OpenCV's B, G, R
+  const std::vector<uint8_t> bytes =
+      encode_png(Image{64, 64, {rgb.data, rgb.data + rgb.total() * 3}});
   return {bytes.begin(), bytes.end()};
 }
 
@@ -241,10 +243,11 @@ int main(int argc, char** argv) {
   for (std::thread& t : threads) t.join();
   const double elapsed = ms_since(start) / 1000;
   const double rate = double(steps) / elapsed, bound = 1000.0 * double(steps) / compute_ms;
-  std::printf("\n%d clients, %.1f s: %.0f steps/s (%ld failed); the engine's mean %.3f ms per step "
-              "in this window allows %.0f/s on the one inference worker: %.0f %%\n",
-              clients, elapsed, rate, long(failures), compute_ms / double(steps), bound,
-              100 * rate / bound);
+  std::printf(
+      "\n%d clients, %.1f s: %.0f steps/s (%ld failed); the engine's mean %.3f ms per step "
+      "in this window allows %.0f/s on the one inference worker: %.0f %%\n",
+      clients, elapsed, rate, long(failures), compute_ms / double(steps), bound,
+      100 * rate / bound);
   http.stop();
   serving.join();
   std::filesystem::remove_all(scratch);

@@ -46,17 +46,18 @@ add_library(slv_model
 target_include_directories(slv_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slv_model PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
-# slv_perception: images and the mask predictor (OpenCV), apart from slv_model
-# so that the model itself needs no image library.
+# slv_perception: images (libpng, libjpeg-turbo, OpenCV's resize) and the mask predictor
+# (OpenCV), apart from slv_model so that the model itself needs no image library.
 add_library(slv_perception
   perception/colour_names.cpp
   perception/image.cpp
+  perception/image_codecs.cpp
   perception/mask_predictor.cpp
   perception/prepare_dataset.cpp
   perception/regions.cpp
 )
 target_include_directories(slv_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${OpenCV_INCLUDE_DIR})
-target_link_libraries(slv_perception PUBLIC slv_model ${OpenCV_LIBS})
+target_link_libraries(slv_perception PUBLIC slv_model ${OpenCV_LIBS} PRIVATE PNG::PNG JPEG::JPEG)
 
 # The training pipeline's command line.
 add_executable(slv-train tools/slv_train.cpp tools/data_commands.cpp tools/epochs.cpp

@@ -17,7 +17,7 @@ compile_packages="
   nlohmann-json3-dev
   libcpp-httplib-dev
   libcli11-dev
-  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  libopencv-core-dev libopencv-imgproc-dev libpng-dev libjpeg62-turbo-dev
   libmujoco-dev
   libegl-dev libegl-mesa0 libgl1-mesa-dri
 "
@@ -30,7 +30,7 @@ build_packages="$compile_packages
 "
 
 runtime_packages="
-  libcpp-httplib0.11 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libgomp1
+  libcpp-httplib0.11 libopencv-core406 libopencv-imgproc406 libpng16-16 libjpeg62-turbo libgomp1
   ca-certificates
 "
 

@@ -63,7 +63,7 @@ add_dependencies(test_server_http slv-server)
 slv_add_test(test_perception perception/test_image.cpp perception/test_colour_names.cpp
              perception/test_mask_predictor.cpp perception/test_mask_fixtures.cpp
              perception/test_prepare_dataset.cpp)
-target_link_libraries(test_perception PRIVATE slv_perception)
+target_link_libraries(test_perception PRIVATE slv_perception PNG::PNG JPEG::JPEG)
 target_compile_definitions(test_perception
                            PRIVATE SLV_MASK_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/perception/fixtures")
 

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "io/files.h"
+#include "perception/image_codecs.h"
 
 namespace slv {
 namespace {
@@ -69,28 +69,16 @@ void check_image(const Image& image, const char* who) {
 Image decode_image(const uint8_t* data, size_t size, size_t max_pixels) {
   if (size == 0) throw ImageError("empty image");
   Size s;
-  if (!png_size(data, size, s) && !jpeg_size(data, size, s))
-    throw ImageError("not a PNG or JPEG image");
+  const bool png = png_size(data, size, s);
+  if (!png && !jpeg_size(data, size, s)) throw ImageError("not a PNG or JPEG image");
   if (s.width == 0 || s.height == 0) throw ImageError("image of size 0");
   if (s.width * s.height > max_pixels)
     throw ImageError("image of " + std::to_string(s.width) + "x" + std::to_string(s.height) +
                      " pixels exceeds the limit of " + std::to_string(max_pixels));
-  cv::Mat bgr;
-  try {
-    const cv::Mat bytes(1, static_cast<int>(std::min<size_t>(size, INT32_MAX)), CV_8UC1,
-                        const_cast<uint8_t*>(data));
-    bgr = cv::imdecode(bytes, cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    bgr.release();
-  }
-  if (bgr.empty()) throw ImageError("damaged or unsupported image data");
-  if (uint64_t(bgr.cols) != s.width || uint64_t(bgr.rows) != s.height)
+  Image image = png ? codecs::decode_png(data, size) : codecs::decode_jpeg(data, size);
+  if (uint64_t(image.width) != s.width || uint64_t(image.height) != s.height)
     throw ImageError("image size differs from its header");
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  Image out{rgb.cols, rgb.rows, {}};
-  out.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
-  return out;
+  return image;
 }
 
 Image read_image(const std::string& path, size_t max_pixels) {
@@ -109,12 +97,7 @@ Image read_image(const std::string& path, size_t max_pixels) {
 
 std::vector<uint8_t> encode_png(const Image& image) {
   check_image(image, "encode_png");
-  const cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data()));
-  cv::Mat bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);  // OpenCV stores colour pixels as B, G, R
-  std::vector<uint8_t> bytes;
-  if (!cv::imencode(".png", bgr, bytes)) throw std::runtime_error("encode_png: OpenCV failed");
-  return bytes;
+  return codecs::encode_png(image);
 }
 
 void write_png(const Image& image, const std::string& path) {

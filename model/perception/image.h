@@ -1,5 +1,6 @@
 // 8-bit RGB images: what the camera gives, what clients send and what the mask predictor reads.
-// Decoding and encoding go through OpenCV's codecs (PNG and JPEG).
+// Decoding and encoding go through libpng and libjpeg-turbo (perception/image_codecs.h), resizing
+// through OpenCV.
 #pragma once
 
 #include <cstddef>

@@ -1,7 +1,7 @@
-// libFuzzer target for image decoding (PNG and JPEG headers, then OpenCV's decoders) under a small
-// pixel limit, as a server applies it. Rejecting an input with ImageError is the expected outcome
-// for garbage; any other exception, crash or sanitizer report is a bug. What decodes must have
-// the size its header promised, within the limit.
+// libFuzzer target for image decoding (PNG and JPEG headers, then libpng and libjpeg-turbo) under a
+// small pixel limit, as a server applies it. Rejecting an input with ImageError is the expected
+// outcome for garbage; any other exception, crash or sanitizer report is a bug. What decodes must
+// have the size its header promised, within the limit.
 #include "perception/image.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

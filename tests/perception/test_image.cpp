@@ -1,10 +1,15 @@
-// Image decoding, encoding and resizing: round trips keep the pixels, a decompression bomb is
-// refused from its header, and damaged or foreign bytes give an ImageError, never a crash.
+// Image decoding, encoding and resizing: round trips keep the pixels, every PNG colour type and
+// grey JPEG come out as RGB, a decompression bomb is refused from its header, and damaged or
+// foreign bytes give an ImageError, never a crash. The test images are written here with libpng
+// and libjpeg-turbo, so each test says what its bytes hold.
 #include <gtest/gtest.h>
+#include <png.h>
 
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <cstdlib>
+// clang-format off
+#include <jpeglib.h>  // after <cstdio>: it uses FILE and size_t without including their headers
+// clang-format on
 
 #include "perception/image.h"
 
@@ -17,12 +22,66 @@ Image gradient(int width, int height) {
   return image;
 }
 
-std::vector<uint8_t> encode(const Image& image, const std::string& extension) {
-  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+void append(png_structp png, png_bytep data, png_size_t n) {
+  auto* bytes = static_cast<std::vector<uint8_t>*>(png_get_io_ptr(png));
+  bytes->insert(bytes->end(), data, data + n);
+}
+
+// A PNG of `colour_type` and `depth` whose rows are `rows` as libpng takes them (samples
+// big-endian), with `palette` for a palette image.
+std::vector<uint8_t> png_bytes(int width, int height, int colour_type, int depth,
+                               const std::vector<uint8_t>& rows,
+                               const std::vector<png_color>& palette = {}) {
   std::vector<uint8_t> bytes;
-  EXPECT_TRUE(cv::imencode(extension, bgr, bytes));
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (setjmp(png_jmpbuf(png))) std::abort();  // a bug in the test's own image
+  png_set_write_fn(png, &bytes, append, nullptr);
+  png_set_IHDR(png, info, width, height, depth, colour_type, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (!palette.empty()) png_set_PLTE(png, info, palette.data(), int(palette.size()));
+  png_write_info(png, info);
+  const size_t row_bytes = rows.size() / height;
+  for (int y = 0; y < height; ++y) png_write_row(png, rows.data() + row_bytes * y);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
   return bytes;
+}
+
+// A baseline JPEG of `samples` (1 per pixel: grey; 3: RGB; 4: CMYK) at quality 90.
+std::vector<uint8_t> jpeg_bytes(int width, int height, int components,
+                                const std::vector<uint8_t>& samples) {
+  jpeg_compress_struct jpeg;
+  jpeg_error_mgr errors;
+  jpeg.err = jpeg_std_error(&errors);
+  jpeg_create_compress(&jpeg);
+  unsigned char* buffer = nullptr;
+  unsigned long size = 0;
+  jpeg_mem_dest(&jpeg, &buffer, &size);
+  jpeg.image_width = width;
+  jpeg.image_height = height;
+  jpeg.input_components = components;
+  jpeg.in_color_space = components == 1 ? JCS_GRAYSCALE : components == 3 ? JCS_RGB : JCS_CMYK;
+  jpeg_set_defaults(&jpeg);
+  jpeg_set_quality(&jpeg, 90, TRUE);
+  jpeg_start_compress(&jpeg, TRUE);
+  for (int y = 0; y < height; ++y) {
+    JSAMPROW row = const_cast<uint8_t*>(samples.data()) + size_t(components) * width * y;
+    jpeg_write_scanlines(&jpeg, &row, 1);
+  }
+  jpeg_finish_compress(&jpeg);
+  jpeg_destroy_compress(&jpeg);
+  std::vector<uint8_t> bytes(buffer, buffer + size);
+  std::free(buffer);
+  return bytes;
+}
+
+Image decode(const std::vector<uint8_t>& bytes) {
+  return decode_image(bytes.data(), bytes.size());
+}
+
+std::vector<uint8_t> jpeg_bytes(const Image& image) {
+  return jpeg_bytes(image.width, image.height, 3, image.rgb);
 }
 
 TEST(Image, PngRoundTripKeepsEveryPixel) {
@@ -46,7 +105,7 @@ TEST(Image, EncodedPngDecodesToTheSamePixels) {
 TEST(Image, DecodesJpegToTheRightSize) {
   Image flat{16, 8, std::vector<uint8_t>(16 * 8 * 3)};
   for (size_t i = 0; i < flat.rgb.size(); i += 3) flat.rgb[i] = 200, flat.rgb[i + 2] = 40;
-  const std::vector<uint8_t> jpeg = encode(flat, ".jpg");
+  const std::vector<uint8_t> jpeg = jpeg_bytes(flat);
   const Image image = decode_image(jpeg.data(), jpeg.size());
   EXPECT_EQ(image.width, 16);
   EXPECT_EQ(image.height, 8);
@@ -54,9 +113,43 @@ TEST(Image, DecodesJpegToTheRightSize) {
   EXPECT_NEAR(image.rgb[2], 40, 4);
 }
 
+TEST(Image, EveryPngColourTypeDecodesToEightBitRgb) {
+  // Two pixels each: grey 8-bit, grey and alpha, RGBA, 16-bit RGB (the high byte is kept), a
+  // 2-bit palette and 1-bit grey (expanded to 0 and 255).
+  const Image grey = decode(png_bytes(2, 1, PNG_COLOR_TYPE_GRAY, 8, {10, 200}));
+  EXPECT_EQ(grey.rgb, (std::vector<uint8_t>{10, 10, 10, 200, 200, 200}));
+  const Image grey_alpha = decode(png_bytes(2, 1, PNG_COLOR_TYPE_GRAY_ALPHA, 8, {10, 0, 200, 255}));
+  EXPECT_EQ(grey_alpha.rgb, (std::vector<uint8_t>{10, 10, 10, 200, 200, 200}));
+  const Image rgba = decode(png_bytes(2, 1, PNG_COLOR_TYPE_RGBA, 8, {1, 2, 3, 0, 4, 5, 6, 9}));
+  EXPECT_EQ(rgba.rgb, (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
+  const Image deep = decode(
+      png_bytes(2, 1, PNG_COLOR_TYPE_RGB, 16, {1, 255, 2, 0, 3, 128, 250, 1, 251, 2, 252, 3}));
+  EXPECT_EQ(deep.rgb, (std::vector<uint8_t>{1, 2, 3, 250, 251, 252}));
+  const Image palette = decode(png_bytes(2, 1, PNG_COLOR_TYPE_PALETTE, 2, {0b0010'0000},
+                                         {{9, 8, 7}, {0, 0, 0}, {200, 100, 50}}));
+  EXPECT_EQ(palette.rgb, (std::vector<uint8_t>{9, 8, 7, 200, 100, 50}));
+  const Image bits = decode(png_bytes(2, 1, PNG_COLOR_TYPE_GRAY, 1, {0b0100'0000}));
+  EXPECT_EQ(bits.rgb, (std::vector<uint8_t>{0, 0, 0, 255, 255, 255}));
+}
+
+TEST(Image, GreyJpegIsReplicatedAndCmykIsRefused) {
+  const Image grey = decode(jpeg_bytes(8, 8, 1, std::vector<uint8_t>(64, 90)));
+  ASSERT_EQ(grey.rgb.size(), 8u * 8 * 3);
+  EXPECT_NEAR(grey.rgb[0], 90, 2);
+  EXPECT_EQ(grey.rgb[0], grey.rgb[1]);
+  EXPECT_EQ(grey.rgb[1], grey.rgb[2]);
+  const std::vector<uint8_t> cmyk = jpeg_bytes(8, 8, 4, std::vector<uint8_t>(256, 30));
+  try {
+    decode_image(cmyk.data(), cmyk.size());
+    FAIL() << "decoded";
+  } catch (const ImageError& e) {
+    EXPECT_NE(std::string(e.what()).find("CMYK"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Image, RefusesAnImageLargerThanTheLimitFromItsHeader) {
   // A valid PNG of 64x64 with its header claiming 100000x100000: refused before decoding.
-  std::vector<uint8_t> png = encode(gradient(64, 64), ".png");
+  std::vector<uint8_t> png = encode_png(gradient(64, 64));
   for (int at : {16, 20}) {
     png[at] = 0, png[at + 1] = 0x01, png[at + 2] = 0x86, png[at + 3] = 0xa0;  // 100000
   }
@@ -66,14 +159,14 @@ TEST(Image, RefusesAnImageLargerThanTheLimitFromItsHeader) {
   } catch (const ImageError& e) {
     EXPECT_NE(std::string(e.what()).find("exceeds the limit"), std::string::npos) << e.what();
   }
-  const std::vector<uint8_t> small = encode(gradient(64, 64), ".png");
+  const std::vector<uint8_t> small = encode_png(gradient(64, 64));
   EXPECT_THROW(decode_image(small.data(), small.size(), 64 * 63), ImageError);
   EXPECT_NO_THROW(decode_image(small.data(), small.size(), 64 * 64));
 }
 
 TEST(Image, DamagedOrForeignBytesGiveAnImageError) {
-  const std::vector<uint8_t> png = encode(gradient(32, 32), ".png"),
-                             jpeg = encode(gradient(32, 32), ".jpg");
+  const std::vector<uint8_t> png = encode_png(gradient(32, 32)),
+                             jpeg = jpeg_bytes(gradient(32, 32));
   const std::vector<uint8_t> text = {'h', 'e', 'l', 'l', 'o'};
   EXPECT_THROW(decode_image(text.data(), text.size()), ImageError);
   EXPECT_THROW(decode_image(png.data(), 0), ImageError);

@@ -96,11 +96,10 @@ std::string png_claiming(uint32_t width, uint32_t height) {
   return bytes;
 }
 
-// 20 megapixels of one colour: about 20 kB as PNG, 60 MB decoded.
+// 20 megapixels of one colour: about 60 kB as PNG, 60 MB decoded.
 std::string decompression_bomb() {
-  cv::Mat image(4000, 5000, CV_8UC3, cv::Scalar(0, 0, 0));
-  std::vector<uint8_t> bytes;
-  cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 9});
+  const std::vector<uint8_t> bytes =
+      encode_png(Image{5000, 4000, std::vector<uint8_t>(60'000'000)});
   return {bytes.begin(), bytes.end()};
 }
 

@@ -3,9 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "io/base64.h"
+#include "perception/image.h"
 #include "server/requests.h"
 
 namespace slv::server {
@@ -14,9 +13,8 @@ namespace {
 using json = nlohmann::json;
 
 std::string png(int width, int height, uint8_t value = 120) {
-  cv::Mat image(height, width, CV_8UC3, cv::Scalar(value, value, value));
-  std::vector<uint8_t> bytes;
-  cv::imencode(".png", image, bytes);
+  const std::vector<uint8_t> bytes =
+      encode_png(Image{width, height, std::vector<uint8_t>(size_t(3) * width * height, value)});
   return {bytes.begin(), bytes.end()};
 }
 

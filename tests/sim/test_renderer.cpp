@@ -6,10 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <string>
 #include <thread>
 
@@ -244,14 +241,11 @@ TEST_F(RendererTest, PngRoundTrip) {
   const Image image = renderer_->render(data_, "front", 320, 240);
   const std::string path = testing::TempDir() + "slv_renderer_test.png";
   write_png(image, path);
-  const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  const Image read = read_image(path);
   std::remove(path.c_str());
-  ASSERT_EQ(bgr.cols, 320);
-  ASSERT_EQ(bgr.rows, 240);
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  ASSERT_TRUE(rgb.isContinuous());
-  EXPECT_EQ(std::memcmp(rgb.data, image.rgb.data(), image.rgb.size()), 0);
+  ASSERT_EQ(read.width, 320);
+  ASSERT_EQ(read.height, 240);
+  EXPECT_EQ(read.rgb, image.rgb);
 }
 
 // An offscreen buffer wider than any OpenGL implementation allows makes mjr_makeContext fail
