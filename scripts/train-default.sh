@@ -28,31 +28,30 @@ vocab=512
 lm_epochs=4
 lm_layers=4
 lm_width=128
-# Batches of 2 give 20 updates per epoch of the paper's 40 demonstrations where 8 gave 5: after 3
-# epochs the joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs), and
-# short batches pad less (docs/training.md). At a constant rate the joint loss fell only to 0.0016
-# by epoch 100; ten epochs at a tenth of the rate halved it and, given each demonstration's own
-# SLV, the model went from 1 to 5 of 14 training layouts done. So the last quarter trains at a
-# tenth.
-# The demonstrations: three times the paper's 10 Lift, 10 Roll and 20 Stack, each of the dataset's
-# 40 arrangements used three times with other tasks and colours. Trained on the paper's 40 (160
-# epochs), the model finished 6 of 14 training layouts given their own SLVs, and Table II's new
-# arrangements failed mostly short of the grasp. An epoch takes three times as long (82-107 s on
-# the 2-vCPU VM), so the recipe has 40 epochs of 60 updates (30 at 0.001, then 10 at a tenth)
-# where it had 160 of 20 (120 + 40): 2400 updates instead of 3200, about 65 min, so that the
-# whole script with the evaluation stays near two hours.
-demo_lift=30
-demo_roll=30
-demo_stack=60
-joint_epochs=40
+# Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
+# (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1: 0.024), and an epoch
+# takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
+# (docs/training.md). At a constant rate the joint loss falls only to 0.0016 by epoch 100; ten
+# epochs at a tenth of the rate halved it and, given each demonstration's own SLV, the model went
+# from 1 to 5 of 14 training layouts done. So the last quarter trains at a tenth: 160 epochs in
+# all, about 80 min at 29 s per epoch, so that the whole script, evaluation included, fits in
+# about two hours.
+# The demonstrations are the paper's 10 Lift, 10 Roll and 20 Stack. Three times as many (each
+# arrangement used three times), trained for about as long (40 epochs of 60 updates, x0.1 after
+# 30, SLVs x25: 65 min), did worse in Table II, 6 of 120 with ER instead of 14: the joint loss
+# ended 7 times higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
+demo_lift=10
+demo_roll=10
+demo_stack=20
+joint_epochs=160
 joint_batch=2
 joint_lr=0.001
-joint_lr_milestone=30
+joint_lr_milestone=120
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
-# so the motion learned to do without them. 25 times the rate lets them spread in 40 epochs about
-# as far as in 1000 at one rate (the paper trains 5000).
-joint_slv_lr_scale=25
+# so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
+# about as far as in 1600 at one rate (the paper trains 5000).
+joint_slv_lr_scale=10
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -68,9 +67,6 @@ er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}
 eval_port=${EVAL_PORT:-8190}
 if [ "${1:-}" = "--paper" ]; then
-  demo_lift=10
-  demo_roll=10
-  demo_stack=20
   joint_epochs=5000
   joint_lr_milestone=0  # one learning rate throughout, and for all, as in the paper
   joint_slv_lr_scale=1
