@@ -38,8 +38,8 @@ lm_width=128
 # about two hours.
 # The demonstrations are the paper's 10 Lift, 10 Roll and 20 Stack. Three times as many (each
 # arrangement used three times), trained for about as long (40 epochs of 60 updates, x0.1 after
-# 30, SLVs x25: 65 min), did worse in Table II, 6 of 120 with ER instead of 14: the joint loss
-# ended 7 times higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
+# 30, SLVs x25: about an hour), did worse in Table II, 6 of 120 with ER instead of 14: the joint
+# loss ended 7 times higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
 demo_lift=10
 demo_roll=10
 demo_stack=20
