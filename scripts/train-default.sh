@@ -52,6 +52,8 @@ joint_lr_milestone=120
 # so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
 # about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
+# Gamma, the language loss's weight: the paper's 0.1.
+joint_language_weight=0.1
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -123,6 +125,7 @@ stage "joint training ($work/joint, $joint_epochs epochs)"
 $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
+  --language-weight $joint_language_weight \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")

@@ -67,6 +67,7 @@ struct JointArgs {
   std::string tokenizer = "tokenizer.json";
   std::string rwkv = std::string("lm/") + kRwkvFile;
   TrainOptions options;  // the seed is --seed
+  LossWeights weights;   // alpha, beta, gamma of the training loss (the paper's by default)
   // Only for a dataset prepared elsewhere: `prepare` records its own bounds
   // (dataset_normalisation).
   std::vector<float> joint_min, joint_max;
@@ -182,6 +183,8 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
     card << ", x" << a.options.lr_gamma << " after epoch " << a.options.lr_milestone;
   card << " (SLVs: x" << a.options.slv_learning_rate_scale << ")\n- input noise: images "
        << a.options.image_noise << ", joints " << a.options.joint_noise
+       << "\n- loss weights: joint " << config.weights.joint << ", image and points "
+       << config.weights.sensory << ", language " << config.weights.language
        << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
        << common.seed << ", threads " << common.threads
        << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
@@ -310,6 +313,7 @@ void run_joint(const JointArgs& a, const Common& common) {
   config.satrrnn.image_size = data[0].images.shape[3];
   config.satrrnn.joints = data[0].joints.shape[1];
   config.rwkv = rwkv.config;
+  config.weights = a.weights;
   for (const auto* bounds : {&normalisation.joint_min, &normalisation.joint_max}) {
     if (Index(bounds->size()) != config.satrrnn.joints) {
       throw std::runtime_error("the joint bounds need one value per joint (" +
@@ -484,6 +488,10 @@ int main(int argc, char** argv) {
       ->add_option("--slv-lr-scale", train.slv_learning_rate_scale,
                    "The SLVs' learning rate as a multiple of --lr")
       ->check(CLI::PositiveNumber);
+  joint
+      ->add_option("--language-weight", joint_args.weights.language,
+                   "Gamma: the weight of the language loss in the training loss (the paper's 0.1)")
+      ->check(CLI::NonNegativeNumber);
   joint->add_option("--image-noise", train.image_noise, "Std of the noise on input images")
       ->check(CLI::NonNegativeNumber);
   joint

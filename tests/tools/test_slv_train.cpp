@@ -235,6 +235,22 @@ TEST_F(SlvTrain, JointBoundsComeFromThePreparedDatasetOrElseFromTheCommandLine) 
               HasSubstr("joints normalised from [-1, -1, -1, -1, -1, -1, -1, 0] .. ["));
 }
 
+TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle) {
+  prepare();
+  ASSERT_EQ(run(joint("joint", 1, "--language-weight 0.5")), 0) << err_;
+  const std::vector<json> log = log_lines(dir_ / "joint/log.jsonl");
+  ASSERT_EQ(log.size(), 1u);
+  const json& e = log[0];
+  // The logged terms are means over the epoch's batches, so the weighted sum holds for them too.
+  const double expected = e["joint"].get<double>() +
+                          0.1 * (e["image"].get<double>() + e["point"].get<double>()) +
+                          0.5 * e["language"].get<double>();
+  EXPECT_NEAR(e["total"].get<double>(), expected, 1e-5 * expected);
+  const json weights = json::parse(read(dir_ / "joint/bundle/config.json"))["loss_weights"];
+  EXPECT_EQ(weights["language"], 0.5);
+  EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
+              HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
+}
 TEST_F(SlvTrain, CorpusWritesEveryParaphraseOfEachSplit) {
   ASSERT_EQ(run("corpus --out corpus"), 0) << err_;
   size_t train = 0, test = 0;
