@@ -37,6 +37,7 @@ add_library(slv_model
   bundle/config_json.cpp
   bundle/bundle.cpp
   train/trainer.cpp
+  train/length_batches.cpp
   train/lm_trainer.cpp
   train/training_state.cpp
   train/dataset.cpp

@@ -462,6 +462,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   lm->add_option("--lr", lm_args.options.learning_rate, "RAdam learning rate")
       ->check(CLI::PositiveNumber);
+  lm->add_option("--length-jitter", lm_args.options.length_jitter,
+                 "Batches group sentences of similar length, up to this many tokens apart "
+                 "(none given: random batches)")
+      ->check(CLI::NonNegativeNumber);
   add_schedule(lm, lm_args.schedule)
       ->footer("Writes OUT/rwkv.safetensors, OUT/log.jsonl and OUT/checkpoint.safetensors.\n");
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "rwkv/sentences.h"
+#include "train/length_batches.h"
 #include "train/training_state.h"
 
 namespace slv {
@@ -39,16 +40,25 @@ LmTrainer::LmTrainer(ParameterStore& store, const Rwkv& rwkv,
 }
 
 double LmTrainer::run_epoch() {
-  std::vector<size_t> order(sentences_.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng_);
+  std::vector<std::vector<size_t>> batches;
+  if (options_.length_jitter) {
+    std::vector<Index> lengths;
+    for (const std::vector<int>& s : sentences_) lengths.push_back(static_cast<Index>(s.size()));
+    batches = length_grouped_batches(lengths, options_.batch_size, *options_.length_jitter, rng_);
+  } else {
+    std::vector<size_t> order(sentences_.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng_);
+    for (size_t first = 0; first < order.size(); first += options_.batch_size) {
+      const size_t last = std::min(order.size(), first + options_.batch_size);
+      batches.emplace_back(order.begin() + first, order.begin() + last);
+    }
+  }
   double weighted = 0;
   Index tokens = 0;
-  for (size_t first = 0; first < order.size(); first += options_.batch_size) {
+  for (const std::vector<size_t>& indices : batches) {
     std::vector<std::vector<int>> batch;
-    for (size_t i = first; i < std::min(order.size(), first + options_.batch_size); ++i) {
-      batch.push_back(sentences_[order[i]]);
-    }
+    for (size_t i : indices) batch.push_back(sentences_[i]);
     Tape tape;
     std::pair<Var, Index> loss;
     {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,10 @@ namespace slv {
 struct LmOptions {
   int batch_size = 16;
   double learning_rate = 1e-3;
+  // When set, batches hold sentences of about the same length in tokens (length_grouped_batches
+  // with this jitter); unset, random batches. A batch is padded to its longest sentence: on
+  // WordNet's glosses (4 to 80 words) random batches of 16 are 2.3 times their real tokens.
+  std::optional<double> length_jitter;
   uint64_t seed = 0;
 };
 

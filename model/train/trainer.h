@@ -11,6 +11,7 @@
 
 #include "optim/radam.h"
 #include "slv/joint_model.h"
+#include "train/length_batches.h"
 
 namespace slv {
 
@@ -49,15 +50,6 @@ struct EpochStats {
   int batches = 0;
   double seconds = 0;
 };
-
-// One epoch's batches of sequence indices. A batch is padded to its longest sequence, so batches
-// of similar lengths waste fewer frames: the sequences are ordered by length plus uniform noise
-// of up to `jitter` either way (which varies who shares a batch from one epoch to the next), cut
-// into batches of `batch_size`, and the batches shuffled. On the 40 demonstrations (58-129
-// frames, batch 8) a jitter of 10 adds 10 % padding frames where random batches add 32 %.
-// Throws std::invalid_argument for a batch size below 1 or a jitter that is negative or not finite.
-std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
-                                                        int batch_size, double jitter, Rng& rng);
 
 class Trainer {
  public:

@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
+#include <vector>
 
 #include "rwkv/sentences.h"
 #include "train/lm_trainer.h"
@@ -62,6 +64,27 @@ TEST(LmTrainer, TrainingOnARepetitiveCorpusCutsPerplexity) {
   EXPECT_LT(after, 2.0);
   EXPECT_LT(after, before / 5);
   EXPECT_NEAR(std::log(after), loss, 0.3);
+}
+
+TEST(LmTrainer, BatchesOfSimilarLengthCountEverySentenceOnceAnEpoch) {
+  // Sentences of 1 to 6 tokens; at a vanishing learning rate the weights do not move, so an
+  // epoch's mean loss is the corpus's whatever the batches, if each sentence is in one of them.
+  std::vector<std::vector<int>> corpus;
+  for (int n = 1; n <= 6; ++n) {
+    for (int k = 0; k < 3; ++k) corpus.push_back(std::vector<int>(n, 3 + (n + k) % 9));
+  }
+  for (const std::optional<double> jitter : {std::optional<double>{}, {0.0}, {1.5}}) {
+    ParameterStore store;
+    Rng rng(5);
+    Rwkv rwkv(store, RwkvConfig{1, 8, 16, 0}, rng);
+    LmOptions options;
+    options.batch_size = 4;
+    options.learning_rate = 1e-30;
+    options.length_jitter = jitter;
+    LmTrainer trainer(store, rwkv, corpus, options);
+    const double expected = std::log(perplexity(rwkv, corpus));
+    for (int e = 0; e < 2; ++e) EXPECT_NEAR(trainer.run_epoch(), expected, 1e-5);
+  }
 }
 
 TEST(LmTrainer, ResumingFromACheckpointContinuesBitForBit) {
