@@ -1,5 +1,5 @@
 #!/bin/sh
-# Installs every Debian bookworm package the project builds, tests and runs with.
+# Installs every Debian bookworm package the project builds, tests, trains and runs with.
 # This is the only place package names live: the README, .ci/run and the
 # Dockerfile all call this script. It is idempotent and non-interactive.
 #
@@ -27,6 +27,7 @@ build_packages="$compile_packages
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev curl jq wrk
   python3 python3-matplotlib python3-numpy python3-pil
+  wordnet-base
 "
 
 runtime_packages="

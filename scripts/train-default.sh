@@ -26,6 +26,14 @@ train="build/model/slv-train --threads $threads --seed $seed"
 # 4; 4 epochs is a first choice, to be settled by the evaluation.
 vocab=512
 lm_epochs=4
+# The language model's text: the training paraphrases alone (instructions), or those repeated 20
+# times next to general English from WordNet 3.0 (wordnet: scripts/wordnet-text.sh, 1.7 million
+# words, among them the held-out paraphrases' words that the 44 of the training paraphrases lack),
+# with a tokenizer of 1024 tokens over both and batches of similar length. After one epoch of that
+# (27 min with random batches) the held-out perplexity was 24.3 per token, 12.0 tokens per
+# sentence, against 236 and 13.6 for the instructions alone.
+lm_text=${LM_TEXT:-instructions}
+lm_batches=""
 lm_layers=4
 lm_width=128
 # Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
@@ -100,9 +108,26 @@ fi
 stage "prepared dataset ($work/prepared)"
 $train prepare --demonstrations "$work/demonstrations" --out "$work/prepared"
 
+lm_corpus="$work/corpus/train.txt"
+if [ "$lm_text" = wordnet ]; then
+  stage "general text ($work/general.txt)"
+  if [ ! -f "$work/general.txt" ]; then scripts/wordnet-text.sh "$work/general.txt"; fi
+  if [ ! -f "$work/corpus-x20.txt" ]; then
+    for _ in $(seq 20); do cat "$work/corpus/train.txt"; done > "$work/corpus-x20.txt"
+  fi
+  lm_corpus="$work/corpus-x20.txt $work/general.txt"
+  vocab=1024
+  lm_epochs=1
+  lm_batches="--length-jitter 2"
+elif [ "$lm_text" != instructions ]; then
+  echo "train-default: LM_TEXT is instructions or wordnet, not $lm_text" >&2
+  exit 2
+fi
+
 stage "tokenizer ($work/tokenizer.json)"
 if [ ! -f "$work/tokenizer.json" ]; then
-  $train tokenizer --corpus "$work/corpus/train.txt" --vocab $vocab --out "$work/tokenizer.json"
+  # shellcheck disable=SC2086
+  $train tokenizer --corpus $lm_corpus --vocab $vocab --out "$work/tokenizer.json"
 fi
 
 # A stage resumes from its checkpoint if it has one; a finished stage is not run again.
@@ -112,8 +137,8 @@ resume_flag() {
 
 stage "language model pretraining ($work/lm, $lm_epochs epochs)"
 if [ ! -f "$work/lm/rwkv.safetensors" ]; then
-  # shellcheck disable=SC2046
-  $train lm --tokenizer "$work/tokenizer.json" --corpus "$work/corpus/train.txt" \
+  # shellcheck disable=SC2046,SC2086
+  $train lm --tokenizer "$work/tokenizer.json" --corpus $lm_corpus $lm_batches \
     --test "$work/corpus/test.txt" --layers $lm_layers --width $lm_width \
     --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
 fi
@@ -167,7 +192,7 @@ cp -r "$work/joint/bundle" models/default.new
   echo
   echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
   echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`"
-  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs"
+  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text"
   echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
   echo
   echo "## Evaluation (\`slv-sim eval --episodes $eval_episodes\`, seed 0)"

@@ -39,7 +39,8 @@ slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression
 slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)
 slv_add_test(test_dataset train/test_dataset.cpp train/test_demonstrations.cpp)
 slv_add_test(test_slv_train tools/test_slv_train.cpp)
-target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>")
+target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>"
+                           SLV_WORDNET_TEXT_SH="${CMAKE_SOURCE_DIR}/scripts/wordnet-text.sh")
 add_dependencies(test_slv_train slv-train)
 # The learning proof trains a small model end to end (about 20 s in Release).
 # Its label "learning" keeps it out of the sanitizer pass, where it would take

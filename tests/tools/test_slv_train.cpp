@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -251,6 +252,41 @@ TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle)
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
               HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
 }
+// scripts/wordnet-text.sh, the language model's general English, on one synset of each part of
+// speech in WordNet's data-file format (a licence header of lines that start with spaces first).
+TEST_F(SlvTrain, WordnetTextHasEverySynonymSetGlossAndExampleOnALine) {
+  const std::map<std::string, std::string> synsets = {
+      {"noun",
+       "00002137 03 n 02 abstraction 0 abstract_entity 0 000 | a general concept formed by "
+       "extracting common features from specific examples  "},
+      {"verb",
+       "01974062 38 v 03 lift 0 raise 1 elevate 0 002 @ 01850315 v 0000 + 00330003 n 0301 01 + "
+       "08 00 | raise from a lower to a higher position; \"Raise your hands\"; \"Lift a load\"  "},
+      {"adj", "01229020 00 a 02 upright(a) 0 vertical 0 000 | at right angles to the horizon  "},
+      {"adv", "00001740 02 r 01 barely 0 000 | by a small margin; \"they barely won\"  "}};
+  fs::create_directories(dir_ / "wn");
+  for (const auto& [pos, line] : synsets) {
+    std::ofstream(dir_ / "wn" / ("data." + pos))
+        << "  1 This software and database is being provided to you, the LICENSEE, by\n"
+        << line << "\n";
+  }
+  const std::string script = "'" SLV_WORDNET_TEXT_SH "' '" + (dir_ / "general.txt").string() + "' ";
+  ASSERT_EQ(test::exit_status(script + "'" + (dir_ / "wn").string() + "' >/dev/null"), 0);
+  EXPECT_EQ(read(dir_ / "general.txt"),
+            "abstraction, abstract entity\n"
+            "a general concept formed by extracting common features from specific examples\n"
+            "lift, raise, elevate\n"
+            "raise from a lower to a higher position\n"
+            "Raise your hands\n"
+            "Lift a load\n"
+            "upright, vertical\n"
+            "at right angles to the horizon\n"
+            "by a small margin\n"
+            "they barely won\n");
+  fs::remove(dir_ / "wn/data.adv");
+  EXPECT_EQ(test::exit_status(script + "'" + (dir_ / "wn").string() + "' 2>/dev/null"), 1);
+}
+
 TEST_F(SlvTrain, CorpusWritesEveryParaphraseOfEachSplit) {
   ASSERT_EQ(run("corpus --out corpus"), 0) << err_;
   size_t train = 0, test = 0;
