@@ -30,8 +30,8 @@ lm_epochs=4
 # times next to general English from WordNet 3.0 (wordnet: scripts/wordnet-text.sh, 1.7 million
 # words, among them the held-out paraphrases' words that the 44 of the training paraphrases lack),
 # with a tokenizer of 1024 tokens over both and batches of similar length. After one epoch of that
-# (27 min with random batches) the held-out perplexity was 24.3 per token, 12.0 tokens per
-# sentence, against 236 and 13.6 for the instructions alone.
+# (12 min; 27 min with random batches) the held-out perplexity was 22.3 per token at 12.0 tokens
+# per sentence, against 236 at 13.6 for the instructions alone: 37 nats per sentence against 74.
 lm_text=${LM_TEXT:-instructions}
 lm_batches=""
 lm_layers=4
