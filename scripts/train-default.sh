@@ -10,7 +10,8 @@
 # Every stage that is done is skipped, and an interrupted training resumes from its checkpoint
 # (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
-# EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation.
+# EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
+# (instructions, the default, or wordnet) is the language model's pretraining text.
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
