@@ -34,6 +34,13 @@ lm_epochs=4
 # (12 min; 27 min with random batches) the held-out perplexity was 22.3 per token at 12.0 tokens
 # per sentence, against 236 at 13.6 for the instructions alone: 37 nats per sentence against 74.
 lm_text=${LM_TEXT:-instructions}
+case "$lm_text" in
+  instructions | wordnet) ;;
+  *)
+    echo "train-default: LM_TEXT is instructions or wordnet, not $lm_text" >&2
+    exit 2
+    ;;
+esac
 lm_batches=""
 lm_layers=4
 lm_width=128
@@ -120,9 +127,6 @@ if [ "$lm_text" = wordnet ]; then
   vocab=1024
   lm_epochs=1
   lm_batches="--length-jitter 2"
-elif [ "$lm_text" != instructions ]; then
-  echo "train-default: LM_TEXT is instructions or wordnet, not $lm_text" >&2
-  exit 2
 fi
 
 stage "tokenizer ($work/tokenizer.json)"

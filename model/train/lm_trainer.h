@@ -18,7 +18,7 @@ struct LmOptions {
   double learning_rate = 1e-3;
   // When set, batches hold sentences of about the same length in tokens (length_grouped_batches
   // with this jitter); unset, random batches. A batch is padded to its longest sentence: on
-  // WordNet's glosses (4 to 80 words) random batches of 16 are 2.3 times their real tokens.
+  // WordNet's lines (1 to 82 words) random batches of 16 are about 2.3 times their real length.
   std::optional<double> length_jitter;
   uint64_t seed = 0;
 };
