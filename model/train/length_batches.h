@@ -18,4 +18,9 @@ namespace slv {
 std::vector<std::vector<size_t>> length_grouped_batches(const std::vector<Index>& lengths,
                                                         int batch_size, double jitter, Rng& rng);
 
+// `order` cut into consecutive batches of `batch_size` (the last may be shorter), in order.
+// Throws std::invalid_argument for a batch size below 1.
+std::vector<std::vector<size_t>> consecutive_batches(const std::vector<size_t>& order,
+                                                     int batch_size);
+
 }  // namespace slv

@@ -49,10 +49,7 @@ double LmTrainer::run_epoch() {
     std::vector<size_t> order(sentences_.size());
     std::iota(order.begin(), order.end(), 0);
     std::shuffle(order.begin(), order.end(), rng_);
-    for (size_t first = 0; first < order.size(); first += options_.batch_size) {
-      const size_t last = std::min(order.size(), first + options_.batch_size);
-      batches.emplace_back(order.begin() + first, order.begin() + last);
-    }
+    batches = consecutive_batches(order, options_.batch_size);
   }
   double weighted = 0;
   Index tokens = 0;

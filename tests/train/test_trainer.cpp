@@ -165,5 +165,13 @@ TEST(LengthGroupedBatches, CoverEverySequenceOnceAndGroupSimilarLengths) {
   EXPECT_THROW(length_grouped_batches(lengths, 3, std::nan(""), rng), std::invalid_argument);
 }
 
+TEST(ConsecutiveBatches, CutTheOrderInRunsOfTheBatchSizeWithTheRestLast) {
+  const std::vector<size_t> order{4, 0, 3, 1, 2};
+  EXPECT_EQ(consecutive_batches(order, 2), (std::vector<std::vector<size_t>>{{4, 0}, {3, 1}, {2}}));
+  EXPECT_EQ(consecutive_batches(order, 5), (std::vector<std::vector<size_t>>{{4, 0, 3, 1, 2}}));
+  EXPECT_TRUE(consecutive_batches({}, 3).empty());
+  EXPECT_THROW(consecutive_batches(order, 0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace slv
