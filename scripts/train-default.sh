@@ -11,7 +11,7 @@
 # (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
-# (instructions, the default, or wordnet) is the language model's pretraining text.
+# (wordnet, the default, or instructions) is the language model's pretraining text.
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -22,26 +22,31 @@ seed=${SEED:-0}
 sim=build/sim_client/slv-sim
 train="build/model/slv-train --threads $threads --seed $seed"
 
-# The recipe. The language model's held-out perplexity is lowest after its first epoch (88.7,
-# then 141, 208, 236 at epochs 2-4) while its training loss falls to a plateau near 1.0 by epoch
-# 4; 4 epochs is a first choice, to be settled by the evaluation.
-vocab=512
-lm_epochs=4
-# The language model's text: the training paraphrases alone (instructions), or those repeated 20
-# times next to general English from WordNet 3.0 (wordnet: scripts/wordnet-text.sh, 1.7 million
-# words, among them the held-out paraphrases' words that the 44 of the training paraphrases lack),
-# with a tokenizer of 1024 tokens over both and batches of similar length. After one epoch of that
-# (12 min; 27 min with random batches) the held-out perplexity was 22.3 per token at 12.0 tokens
-# per sentence, against 236 at 13.6 for the instructions alone: 37 nats per sentence against 74.
-lm_text=${LM_TEXT:-instructions}
+# The recipe. The language model's text: the training paraphrases repeated 20 times next to
+# general English from WordNet 3.0 (wordnet: scripts/wordnet-text.sh, 1.7 million words, among them
+# the held-out paraphrases' words that the 44 of the training paraphrases lack), with a tokenizer of
+# 1024 tokens over both and batches of similar length. After one epoch of that (12 min; 27 min with
+# random batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against
+# 236 at 13.6 for the paraphrases alone: 37 nats per sentence against 74. LM_TEXT=instructions
+# trains on the paraphrases alone, as the model before it: 4 epochs, since the training loss
+# reaches its plateau near 1.0 by then (the held-out perplexity only rises: 88.7, 141, 208, 236).
+lm_text=${LM_TEXT:-wordnet}
 case "$lm_text" in
-  instructions | wordnet) ;;
+  wordnet)
+    vocab=1024
+    lm_epochs=1
+    lm_batches="--length-jitter 2"
+    ;;
+  instructions)
+    vocab=512
+    lm_epochs=4
+    lm_batches=""
+    ;;
   *)
-    echo "train-default: LM_TEXT is instructions or wordnet, not $lm_text" >&2
+    echo "train-default: LM_TEXT is wordnet or instructions, not $lm_text" >&2
     exit 2
     ;;
 esac
-lm_batches=""
 lm_layers=4
 lm_width=128
 # Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
@@ -54,8 +59,9 @@ lm_width=128
 # about two hours.
 # The demonstrations are the paper's 10 Lift, 10 Roll and 20 Stack. Three times as many (each
 # arrangement used three times), trained for about as long (40 epochs of 60 updates, x0.1 after
-# 30, SLVs x25: about an hour), did worse in Table II, 6 of 120 with ER instead of 14: the joint
-# loss ended 7 times higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
+# 30, SLVs x25: about an hour), did worse in Table II, 6 of 120 with ER instead of 14 (both with
+# the paraphrases' language model and a language weight of 0.1): the joint loss ended 7 times
+# higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
 demo_lift=10
 demo_roll=10
 demo_stack=20
@@ -68,8 +74,12 @@ joint_lr_milestone=120
 # so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
 # about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
-# Gamma, the language loss's weight: the paper's 0.1.
-joint_language_weight=0.1
+# Gamma, the language loss's weight. The paper's 0.1 leaves the SLVs placed by the motion; at 1
+# they go where the instruction is best explained, which is where the regression looks. With the
+# WordNet language model and 1, Table II had 16 of 120 episodes done with ER and 13 without, where
+# the paraphrases' model with 0.1 had 14 and 7; the two changes were made together
+# (docs/training.md).
+joint_language_weight=1
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -77,9 +87,10 @@ er_iterations=10
 er_lr=0.05
 # The paper's regression: from zero, every token counted. Two options beyond it, from zero and
 # each task's mean training SLV (--er-starts tasks) with each token's loss capped at 6 nats,
-# read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52, but
-# Table II's episodes succeeded less often with them (7 of 120 with ER, against 14): the decoded
-# instruction and the motion disagree about the SLV (docs/training.md).
+# read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52 on
+# the paraphrases' model, but Table II's episodes succeeded less often with them (7 of 120 with
+# ER, against 14): the decoded instruction and the motion disagreed about the SLV. At epoch 90 of
+# the WordNet model's run they read 54-56 where the paper's read 54 (docs/training.md).
 er_starts=zero
 er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}
@@ -124,9 +135,6 @@ if [ "$lm_text" = wordnet ]; then
     for _ in $(seq 20); do cat "$work/corpus/train.txt"; done > "$work/corpus-x20.txt"
   fi
   lm_corpus="$work/corpus-x20.txt $work/general.txt"
-  vocab=1024
-  lm_epochs=1
-  lm_batches="--length-jitter 2"
 fi
 
 stage "tokenizer ($work/tokenizer.json)"
