@@ -11,7 +11,7 @@
 # (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
-# (wordnet, the default, or instructions) is the language model's pretraining text.
+# (instructions, the default, or wordnet) is the language model's pretraining text.
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -22,28 +22,31 @@ seed=${SEED:-0}
 sim=build/sim_client/slv-sim
 train="build/model/slv-train --threads $threads --seed $seed"
 
-# The recipe. The language model's text: the training paraphrases repeated 20 times next to
-# general English from WordNet 3.0 (wordnet: scripts/wordnet-text.sh, 1.7 million words, among them
-# the held-out paraphrases' words that the 44 of the training paraphrases lack), with a tokenizer of
-# 1024 tokens over both and batches of similar length. After one epoch of that (12 min; 27 min with
-# random batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against
-# 236 at 13.6 for the paraphrases alone: 37 nats per sentence against 74. LM_TEXT=instructions
-# trains on the paraphrases alone, as the model before it: 4 epochs, since the training loss
-# reaches its plateau near 1.0 by then (the held-out perplexity only rises: 88.7, 141, 208, 236).
-lm_text=${LM_TEXT:-wordnet}
+# The recipe. The language model's text: the training paraphrases alone (instructions), 4 epochs,
+# since its training loss reaches its plateau near 1.0 by then (the held-out perplexity only rises:
+# 88.7, 141, 208, 236 at epochs 1-4). LM_TEXT=wordnet adds general English from WordNet 3.0
+# (scripts/wordnet-text.sh, 1.7 million words, among them the held-out paraphrases' words that the
+# 44 of the training paraphrases lack) with the paraphrases repeated 20 times, a tokenizer of 1024
+# tokens over both and batches of similar length: after one epoch (12 min; 27 min with random
+# batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against 236 at
+# 13.6: 37 nats per sentence against 74. With it and a language weight of 1, Table II had 16 of 120
+# episodes done with ER and 13 without (this recipe: 14 and 7), but the regression read the paper's
+# own "Lift the blue cube" as Stack, and the paper's Lift sentences right in 21 of 40 layouts
+# (this recipe: 40), so it is not the default (docs/training.md).
+lm_text=${LM_TEXT:-instructions}
 case "$lm_text" in
-  wordnet)
-    vocab=1024
-    lm_epochs=1
-    lm_batches="--length-jitter 2"
-    ;;
   instructions)
     vocab=512
     lm_epochs=4
     lm_batches=""
     ;;
+  wordnet)
+    vocab=1024
+    lm_epochs=1
+    lm_batches="--length-jitter 2"
+    ;;
   *)
-    echo "train-default: LM_TEXT is wordnet or instructions, not $lm_text" >&2
+    echo "train-default: LM_TEXT is instructions or wordnet, not $lm_text" >&2
     exit 2
     ;;
 esac
@@ -74,12 +77,8 @@ joint_lr_milestone=120
 # so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
 # about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
-# Gamma, the language loss's weight. The paper's 0.1 leaves the SLVs placed by the motion; at 1
-# they go where the instruction is best explained, which is where the regression looks. With the
-# WordNet language model and 1, Table II had 16 of 120 episodes done with ER and 13 without, where
-# the paraphrases' model with 0.1 had 14 and 7; the two changes were made together
-# (docs/training.md).
-joint_language_weight=1
+# Gamma, the language loss's weight: the paper's 0.1 (see LM_TEXT above for 1).
+joint_language_weight=0.1
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
