@@ -12,3 +12,5 @@ target_compile_definitions(bench_perception
 # same with wrk as the load generator.
 add_executable(bench_server bench_server.cpp)
 target_link_libraries(bench_server PRIVATE slv_server slv_sim)
+# It encodes the frames it sends with tests/bgr_png.h, as the HTTP tests do.
+target_include_directories(bench_server PRIVATE ${CMAKE_SOURCE_DIR}/tests)

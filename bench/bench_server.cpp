@@ -32,8 +32,8 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "bgr_png.h"
 #include "io/base64.h"
-#include "perception/image.h"
 
 namespace {
 
@@ -75,11 +75,7 @@ std::string frame_png(int seed) {
   cv::rectangle(image, {10 + seed % 8, 30}, {18 + seed % 8, 38}, cv::Scalar(40, 40, 200),
                 cv::FILLED);
   cv::rectangle(image, {40, 34}, {48, 42}, cv::Scalar(200, 60, 40), cv::FILLED);
-  cv::Mat rgb;
-  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);  // the colours above are OpenCV's B, G, R
-  const std::vector<uint8_t> bytes =
-      encode_png(Image{64, 64, {rgb.data, rgb.data + rgb.total() * 3}});
-  return {bytes.begin(), bytes.end()};
+  return bgr_png(image);
 }
 
 struct Bodies {

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "bgr_png.h"
 #include "io/base64.h"
-#include "perception/image.h"
 #include "server/openapi_validator.h"
 
 namespace slv::server {
@@ -28,11 +28,7 @@ inline std::string png(int width, int height, int seed = 0) {
   const int x = width / 4 + seed % (width / 2), y = height / 3 + (seed / 3) % (height / 3);
   cv::rectangle(image, {x, y}, {x + width / 6, y + height / 6}, cv::Scalar(40, 50, 200),
                 cv::FILLED);
-  cv::Mat rgb;
-  cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);  // the colours above are OpenCV's B, G, R
-  const std::vector<uint8_t> bytes =
-      encode_png(Image{width, height, {rgb.data, rgb.data + rgb.total() * 3}});
-  return {bytes.begin(), bytes.end()};
+  return bgr_png(image);
 }
 
 inline std::string b64(const std::string& bytes) {
