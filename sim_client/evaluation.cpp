@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "http_policy.h"
+#include "io/clock_text.h"
 #include "io/files.h"
 
 namespace slv::sim {
@@ -33,17 +34,6 @@ json meaning_json(const std::optional<InstructionMeaning>& m) {
 
 bool contains(const std::string& text, const char* part) {
   return text.find(part) != std::string::npos;
-}
-
-// "1:05:09" or "5:09".
-std::string clock_time(double seconds) {
-  const long s = std::lround(std::max(0.0, seconds));
-  char buffer[32];
-  if (s >= 3600)
-    std::snprintf(buffer, sizeof buffer, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
-  else
-    std::snprintf(buffer, sizeof buffer, "%ld:%02ld", s / 60, s % 60);
-  return buffer;
 }
 
 void write_file(const fs::path& path, const std::string& text) {
@@ -295,7 +285,7 @@ EvalReport run_evaluation(const std::vector<EpisodeSpec>& episodes, const EvalOp
     ++report.ran;
     const double eta = seconds_run / report.ran * (to_run - report.ran);
     char timing[64];
-    std::snprintf(timing, sizeof timing, "%.1f s, ETA %s", seconds, clock_time(eta).c_str());
+    std::snprintf(timing, sizeof timing, "%.1f s, ETA %s", seconds, clock_text(eta).c_str());
     progress << "[" << i + 1 << "/" << total << "] " << condition.name << " " << spec.id << ": "
              << (!error.empty() ? "error (" + error + ")"
                  : r.success    ? std::string("success")

@@ -30,6 +30,7 @@ slv_add_test(test_autodiff
 
 slv_add_test(test_safetensors io/test_safetensors.cpp)
 slv_add_test(test_sha256 io/test_sha256.cpp)
+slv_add_test(test_clock_text io/test_clock_text.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
 slv_add_test(test_tokenizer text/test_tokenizer.cpp)
 slv_add_test(test_paraphrase text/test_paraphrase.cpp text/test_instruction_reading.cpp)

@@ -10,22 +10,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "io/clock_text.h"
+
 namespace slv::tools {
 namespace {
 
 using json = nlohmann::json;
 using ordered_json = nlohmann::ordered_json;  // log lines read epoch first, then the terms
-
-std::string duration(double seconds) {
-  const long s = std::lround(seconds);
-  char text[32];
-  if (s >= 3600) {
-    std::snprintf(text, sizeof text, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
-  } else {
-    std::snprintf(text, sizeof text, "%02ld:%02ld", s / 60, s % 60);
-  }
-  return text;
-}
 
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
@@ -66,8 +57,8 @@ void Progress::epoch(int epoch, const Terms& terms, double seconds) {
   text.precision(4);
   text << "epoch " << epoch << "/" << total_epochs_;
   for (const auto& [name, value] : terms) text << "  " << name << " " << value;
-  text << "  elapsed " << duration(elapsed) << "  ETA "
-       << duration(per_epoch * (total_epochs_ - epoch));
+  text << "  elapsed " << clock_text(elapsed) << "  ETA "
+       << clock_text(per_epoch * (total_epochs_ - epoch));
   if (terminal_) {
     std::cerr << '\r' << text.str() << "\x1b[K" << std::flush;  // erase what the last line left
     drawn_ = true;

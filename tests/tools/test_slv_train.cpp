@@ -117,7 +117,7 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   // Not a terminal: one progress line per epoch with every term and the ETA.
   EXPECT_THAT(err_, HasSubstr("epoch 2/2  total "));
   EXPECT_THAT(err_, HasSubstr(" language "));
-  EXPECT_THAT(err_, HasSubstr("ETA 00:00"));
+  EXPECT_THAT(err_, HasSubstr("ETA 0:00"));
   for (const char* file : {"model.safetensors", "config.json", "tokenizer.json", "card.md"})
     EXPECT_TRUE(fs::is_regular_file(dir_ / "joint/bundle" / file)) << file;
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"), HasSubstr("3 sequences, 12 frames"));
