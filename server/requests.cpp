@@ -29,6 +29,12 @@ std::string brief(const json& v) {
   return s.size() > 40 ? s.substr(0, 37) + "..." : s;
 }
 
+// A client's field name for a message, in JSON quotes: a multipart name may hold a NUL (which
+// would cut the message short) or bytes that are not UTF-8 (which the error body cannot carry).
+std::string quoted(const std::string& name) {
+  return brief(json(name));
+}
+
 // Deeper values are refused while parsing: copying or printing a value recurses once per level,
 // and a body of a few hundred kB nested 100k deep would overflow the stack.
 constexpr int kMaxJsonDepth = 32;
@@ -64,11 +70,11 @@ Image decode(const RequestBody& body, const std::string& field, const Limits& li
 void allow_only(const RequestBody& body, std::set<std::string> allowed) {
   for (const auto& [key, value] : body.fields.items()) {
     (void)value;
-    if (!allowed.count(key)) bad("unknown_field", "unknown field \"" + key + "\"");
+    if (!allowed.count(key)) bad("unknown_field", "unknown field " + quoted(key));
   }
   for (const auto& [key, value] : body.files) {
     (void)value;
-    if (!allowed.count(key)) bad("unknown_field", "unknown field \"" + key + "\"");
+    if (!allowed.count(key)) bad("unknown_field", "unknown field " + quoted(key));
   }
 }
 
@@ -197,13 +203,14 @@ RequestBody body_from_multipart(const std::vector<FormPart>& parts, const Limits
   RequestBody body;
   for (const FormPart& p : parts) {
     if (body.fields.contains(p.name) || body.files.count(p.name))
-      bad("invalid_field", "the field \"" + p.name + "\" comes twice");
+      bad("invalid_field", "the field " + quoted(p.name) + " comes twice");
     if (is_image_field(p.name)) {
       body.files[p.name] = p.content;
     } else if (p.name == "joints" || p.name == "er") {
       body.fields[p.name] = parse_json_text(p.content, p.name);
     } else {
-      if (!text::is_valid_utf8(p.content)) bad("invalid_field", p.name + " is not valid UTF-8");
+      if (!text::is_valid_utf8(p.content))
+        bad("invalid_field", quoted(p.name) + " is not valid UTF-8");
       body.fields[p.name] = p.content;
     }
   }

@@ -278,5 +278,26 @@ TEST(Requests, MultipartRefusesTwiceTheSameFieldAndInvalidText) {
   EXPECT_THROW(body_from_multipart({{"joints", "[1,", "", ""}}, limits), ApiError);
 }
 
+// A field name is quoted as JSON in the message, so a NUL does not cut it short and bytes that are
+// not UTF-8 do not reach the error body.
+TEST(Requests, AnUnknownMultipartFieldIsNamedWholeInTheMessage) {
+  const Limits limits;
+  const std::string nul("sp\0eed", 6), not_utf8 = std::string("sp\xff") + "eed";
+  const std::string replaced = std::string("\"sp\xef\xbf\xbd") + "eed\"";  // U+FFFD
+  for (const auto& [name, shown] :
+       {std::pair{nul, std::string("\"sp\\u0000eed\"")}, std::pair{not_utf8, replaced}}) {
+    const RequestBody body = body_from_multipart(
+        {{"image", png(16, 16), "", ""}, {"joints", "[0, 0, 0]", "", ""}, {name, "2", "", ""}},
+        limits);
+    try {
+      step_request(body, shape(), limits, false);
+      ADD_FAILURE() << "an unknown field was accepted";
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.code, "unknown_field");
+      EXPECT_EQ(std::string(e.what()), "unknown field " + shown);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace slv::server
