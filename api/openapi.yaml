@@ -407,6 +407,12 @@ components:
             instruction: {type: string}
     Step:
       type: object
+      description: >-
+        joint_targets are the model's prediction of the next measured joints, denormalised
+        (radians, and the gripper's finger opening in m). A hand closed on an object measures the
+        object's width however hard it squeezes, so a client turns the gripper's value into a
+        command, fully open or fully closed with hysteresis, and gives the model its last
+        predicted opening as the gripper's joint, as slv-sim does (docs/simulator.md).
       required: [joint_targets, predicted_points, attention_points, step, timings_ms]
       properties:
         joint_targets: {$ref: '#/components/schemas/Joints'}

@@ -111,6 +111,7 @@ void HttpPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   end_session();
   state_.clear();
   step_ms_.clear();
+  gripper_.reset();
   regression_ = json::object();  // a failed call leaves no earlier episode's answer behind
   json body = {{"instruction", spec.instruction},
                {"image", png_base64(*first.image)},
@@ -126,7 +127,8 @@ void HttpPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
 }
 
 Joints HttpPolicy::act(const Observation& now) {
-  json body = {{"image", png_base64(*now.image)}, {"joints", joints_json(now.joints)}};
+  json body = {{"image", png_base64(*now.image)},
+               {"joints", joints_json(gripper_.model_input(now.joints))}};
   if (options_.stateless) body["state"] = state_;
   const auto start = std::chrono::steady_clock::now();
   const json answer = options_.stateless ? post("/v1/step", body, true)
@@ -140,7 +142,7 @@ Joints HttpPolicy::act(const Observation& now) {
                           " joints, the simulator " + std::to_string(kJoints));
   Joints out;
   for (int j = 0; j < kJoints; ++j) out[size_t(j)] = targets[size_t(j)].get<double>();
-  return out;
+  return gripper_.targets(out);
 }
 
 json HttpPolicy::report() const {

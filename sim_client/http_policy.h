@@ -1,10 +1,11 @@
 // The learned policy over HTTP (`slv-sim run --policy http --server URL`): at the start of an
 // episode it sends the instruction, the first front image and the joints to slv-server, which
 // runs the error regression; then at every step it sends the image and joints and takes the
-// joint targets back. Either a server-held session (POST /v1/sessions, deleted at the end) or the
-// stateless form (POST /v1/regress and /v1/step, the state blob carried here), which is retried
-// on a lost connection because a step with the same state gives the same answer. The measured
-// joints go to the server within kJointLower..kJointUpper (scene.h).
+// joint targets back (the gripper's as a GripperLoop, policy.h). Either a server-held session
+// (POST /v1/sessions, deleted at the end) or the stateless form (POST /v1/regress and /v1/step, the
+// state blob carried here), which is retried on a lost connection because a step with the same
+// state gives the same answer. The measured joints go to the server within kJointLower..kJointUpper
+// (scene.h).
 #pragma once
 
 #include <memory>
@@ -65,6 +66,7 @@ class HttpPolicy : public Policy {
   std::string session_, state_;
   nlohmann::json regression_;
   std::vector<double> step_ms_;
+  GripperLoop gripper_;
   int retried_ = 0;
 };
 

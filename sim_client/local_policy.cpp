@@ -42,6 +42,7 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
   regression_ = {};
   steps_.clear();
   step_ms_.clear();
+  gripper_.reset();
   regression_ = engine_->regress(request);
   state_ = regression_.state;
   if (options_.training_slvs) {
@@ -54,7 +55,7 @@ void LocalPolicy::begin(const EpisodeSpec& spec, const Observation& first) {
 }
 
 Joints LocalPolicy::act(const Observation& now) {
-  const Joints joints = within_joint_limits(now.joints);
+  const Joints joints = within_joint_limits(gripper_.model_input(now.joints));
   const server::StepRequest request{*now.image, {joints.begin(), joints.end()}, {}};
   TracedStep traced;
   traced.result = engine_->step(state_, request, options_.trace ? &traced.internals : nullptr);
@@ -66,7 +67,7 @@ Joints LocalPolicy::act(const Observation& now) {
     traced.lstm_h = state_.lstm_h.back();
     steps_.push_back(std::move(traced));
   }
-  return out;
+  return gripper_.targets(out);
 }
 
 nlohmann::json LocalPolicy::report() const {

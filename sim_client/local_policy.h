@@ -1,9 +1,9 @@
 // The learned policy in process (`slv-sim trace`): the server's Engine on a model bundle folder,
 // with no HTTP in between, so an episode sees exactly what slv-server would compute for it.
 // begin() runs the error regression on the first frame (Engine::regress), act() one control step
-// (Engine::step). With tracing on, the policy also keeps what each step saw and answered and the
-// model's internals (the LSTM's top layer, the transformer's attention) for the analysis of the
-// model (docs/report.md).
+// (Engine::step), whose gripper target becomes a GripperLoop (policy.h) as over HTTP. With
+// tracing on, the policy also keeps what each step saw and answered and the model's internals (the
+// LSTM's top layer, the transformer's attention) for the analysis of the model (docs/report.md).
 #pragma once
 
 #include <map>
@@ -62,6 +62,7 @@ class LocalPolicy : public Policy {
   server::EpisodeState state_;
   std::vector<TracedStep> steps_;
   std::vector<double> step_ms_;
+  GripperLoop gripper_;
 };
 
 }  // namespace slv::sim

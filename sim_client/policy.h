@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <vector>
 
 #include "demonstrator.h"
@@ -40,6 +41,42 @@ inline nlohmann::json step_times_json(std::vector<double> ms) {
   std::sort(ms.begin(), ms.end());
   return {{"median", ms[ms.size() / 2]}, {"max", ms.back()}, {"steps", ms.size()}};
 }
+
+// How a learned policy drives the gripper, as EIPL's robosuite control does. The model predicts
+// the next *measured* joints, and a hand closed on a cube measures the cube's half width however
+// hard it squeezes: sent as the target, a predicted opening squeezes only by its own error, and the
+// hand drifts open as the prediction follows the measurement (traced on a training layout: from 18
+// to 26 mm over 200 steps of a Lift, and the cube slipped). So the prediction is read as closed or
+// open, with hysteresis, and the command is the demonstrator's: fully closed (0) or fully open.
+// The model is then given its own last predicted opening in place of the measured one, since the
+// measured opening no longer follows the prediction (a hand told to stay closed measures the cube
+// while the model begins to open it, and would never see it open).
+class GripperLoop {
+ public:
+  // Closed once the prediction falls 70 % of the way from open to a hand closed on a cube (26 mm),
+  // open again once it rises back within 30 % of open (34 mm).
+  static constexpr double kCloseBelow = kGripperOpen - 0.7 * (kGripperOpen - kCubeHalfSize);
+  static constexpr double kOpenAbove = kGripperOpen - 0.3 * (kGripperOpen - kCubeHalfSize);
+
+  // The joints the model is given: the measured ones, with the model's last predicted opening.
+  Joints model_input(Joints measured) const {
+    if (predicted_) measured[kArmJoints] = *predicted_;
+    return measured;
+  }
+  // The targets sent from the model's prediction: the arm's as predicted, the gripper's command.
+  Joints targets(Joints predicted) {
+    predicted_ = predicted[kArmJoints];
+    if (*predicted_ < kCloseBelow) closed_ = true;
+    if (*predicted_ > kOpenAbove) closed_ = false;
+    predicted[kArmJoints] = closed_ ? 0.0 : kGripperOpen;
+    return predicted;
+  }
+  void reset() { *this = GripperLoop(); }  // an episode starts with the hand open, as measured
+
+ private:
+  std::optional<double> predicted_;
+  bool closed_ = false;
+};
 
 // The scripted demonstrator as a policy (`--policy expert`).
 class ExpertPolicy : public Policy {

@@ -11,7 +11,8 @@
 //                                   iteration, decoded_instruction, attention_points, masks, ...),
 //                     "frames": {"count": n, "model": "frames", "model_size": [w, h],
 //                                "video": "video" or null, "video_size": [w, h] or null},
-//                     "steps": [{"step", "joints" (measured), "joint_targets",
+//                     "steps": [{"step", "joints" (measured), "joint_targets" (the model's; the
+//                                gripper's command is GripperLoop's, policy.h),
 //                                "encoded_points" and "predicted_points" ([x, y] pixels of the
 //                                model's image, 6 each), "lstm_top_h" (the LSTM's top layer after
 //                                the step), "attention" ([layer][head][token][token], row i: how
