@@ -30,9 +30,10 @@ train="build/model/slv-train --threads $threads --seed $seed"
 # tokens over both and batches of similar length: after one epoch (12 min; 27 min with random
 # batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against 236 at
 # 13.6: 37 nats per sentence against 74. With it and a language weight of 1, Table II had 16 of 120
-# episodes done with ER and 13 without (this recipe: 14 and 7), but the regression read the paper's
-# own "Lift the blue cube" as Stack, and the paper's Lift sentences right in 21 of 40 layouts
-# (this recipe: 40), so it is not the default (docs/training.md).
+# episodes done with ER and 13 without (this recipe: 14 and 7, both before the simulator's gripper
+# loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the paper's
+# Lift sentences right in 21 of 40 layouts (this recipe: 40), so it is not the default
+# (docs/training.md).
 lm_text=${LM_TEXT:-instructions}
 case "$lm_text" in
   instructions)
