@@ -23,16 +23,22 @@ bool is_image_field(const std::string& name) {
          std::end(kImageFields);
 }
 
-// JSON text of a client's value for a message, cut short.
+// JSON text of a client's value, with bytes that are not UTF-8 as U+FFFD.
+std::string json_text(const json& v) {
+  return v.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+// The same for a message, cut short.
 std::string brief(const json& v) {
-  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
+  std::string s = json_text(v);
   return s.size() > 40 ? s.substr(0, 37) + "..." : s;
 }
 
-// A client's field name for a message, in JSON quotes: a multipart name may hold a NUL (which
-// would cut the message short) or bytes that are not UTF-8 (which the error body cannot carry).
+// A client's field name for a message, whole, in JSON quotes: a multipart name may hold a NUL
+// (which would cut the message short) or bytes that are not UTF-8 (which the error body cannot
+// carry).
 std::string quoted(const std::string& name) {
-  return brief(json(name));
+  return json_text(json(name));
 }
 
 // Deeper values are refused while parsing: copying or printing a value recurses once per level,

@@ -284,8 +284,10 @@ TEST(Requests, AnUnknownMultipartFieldIsNamedWholeInTheMessage) {
   const Limits limits;
   const std::string nul("sp\0eed", 6), not_utf8 = std::string("sp\xff") + "eed";
   const std::string replaced = std::string("\"sp\xef\xbf\xbd") + "eed\"";  // U+FFFD
+  const std::string long_name(60, 'x');  // not cut short as a value's text is
   for (const auto& [name, shown] :
-       {std::pair{nul, std::string("\"sp\\u0000eed\"")}, std::pair{not_utf8, replaced}}) {
+       {std::pair{nul, std::string("\"sp\\u0000eed\"")}, std::pair{not_utf8, replaced},
+        std::pair{long_name, "\"" + long_name + "\""}}) {
     const RequestBody body = body_from_multipart(
         {{"image", png(16, 16), "", ""}, {"joints", "[0, 0, 0]", "", ""}, {name, "2", "", ""}},
         limits);
