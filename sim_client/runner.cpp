@@ -1,6 +1,9 @@
 #include "runner.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 namespace slv::sim {
 namespace {
@@ -9,6 +12,35 @@ using Clock = std::chrono::steady_clock;
 
 double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Updates the reach with the state before the control step `step` acts with `targets`.
+void track_reach(Reach& reach, const Scene& scene, int step, const Joints& targets) {
+  const Eigen::Vector3d tcp = scene.tcp_position();
+  const bool first_close =
+      reach.first_close_step < 0 && targets[kArmJoints] < GripperLoop::kCloseBelow;
+  if (first_close) reach.first_close_step = step;
+  for (CubeColour c : kAllColours) {
+    const Eigen::Vector3d offset = tcp - scene.cube_position(c);
+    const auto i = static_cast<size_t>(c);
+    reach.closest_m[i] = std::min(reach.closest_m[i], offset.norm());
+    if (first_close) reach.offset_at_first_close[i] = offset;
+  }
+}
+
+nlohmann::json reach_json(const Reach& reach) {
+  nlohmann::json closest, offsets;
+  for (CubeColour c : kAllColours) {
+    const auto i = static_cast<size_t>(c);
+    closest[colour_name(c)] =
+        std::isfinite(reach.closest_m[i]) ? nlohmann::json(reach.closest_m[i]) : nullptr;
+    const Eigen::Vector3d& o = reach.offset_at_first_close[i];
+    offsets[colour_name(c)] = {o.x(), o.y(), o.z()};
+  }
+  nlohmann::json first_close = nullptr;
+  if (reach.first_close_step >= 0)
+    first_close = {{"step", reach.first_close_step}, {"tcp_offset_m", offsets}};
+  return {{"closest_m", closest}, {"first_close", first_close}};
 }
 
 }  // namespace
@@ -46,8 +78,10 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, cons
 
     const auto t0 = Clock::now();
     if (step == 0) policy.begin(spec, now);
-    scene.set_targets(policy.act(now));
+    const Joints targets = policy.act(now);
+    scene.set_targets(targets);
     const auto t1 = Clock::now();
+    track_reach(result.reach, scene, step, targets);
     scene.step_control();
     act += ms_between(t0, t1);
     physics += ms_between(t1, Clock::now());
@@ -79,6 +113,7 @@ nlohmann::json result_json(const EpisodeResult& r) {
           {"steps", r.steps},
           {"ms_per_step",
            {{"physics", r.physics_ms}, {"render", r.render_ms}, {"policy", r.policy_ms}}},
+          {"reach", reach_json(r.reach)},
           {"policy", r.policy_report}};
 }
 

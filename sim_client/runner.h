@@ -6,6 +6,8 @@
 // with the last check's reason.
 #pragma once
 
+#include <array>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -33,6 +35,19 @@ struct RunOptions {
   int video_width = 0, video_height = 0;
 };
 
+// Where the hand went, to tell a reach that missed from a grasp that slipped. Per cube, the TCP's
+// closest distance to the cube's centre over the episode; and the first control step at which the
+// policy told the gripper to close (its target fell below GripperLoop::kCloseBelow; an episode
+// starts with the hand open), with the TCP's offset from each cube's centre then (world frame, m):
+// a Lift that closed 3 cm beside its cube reads as a miss, not as a lost grasp.
+struct Reach {
+  static constexpr double kNoStep = std::numeric_limits<double>::infinity();
+  // Indexed by CubeColour; kNoStep (null in the JSON) if the episode took no step.
+  std::array<double, kCubes> closest_m{kNoStep, kNoStep, kNoStep};
+  int first_close_step = -1;  // -1: never told to close
+  std::array<Eigen::Vector3d, kCubes> offset_at_first_close{};
+};
+
 struct EpisodeResult {
   EpisodeSpec spec;  // the episode that was run
   bool success = false;
@@ -40,6 +55,7 @@ struct EpisodeResult {
   int steps = 0;
   // Per control step, measured over the episode (ms).
   double physics_ms = 0, render_ms = 0, policy_ms = 0;
+  Reach reach;
   std::vector<Joints> joints;       // measured at each control step, before acting
   std::vector<Image> frames;        // the front images, with keep_frames
   std::vector<Image> video_frames;  // the video camera's, with video_width x video_height
