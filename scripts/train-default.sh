@@ -80,6 +80,9 @@ joint_lr_milestone=120
 joint_slv_lr_scale=10
 # Gamma, the language loss's weight: the paper's 0.1 (see LM_TEXT above for 1).
 joint_language_weight=0.1
+# The noise on the inputs (std, in the normalised units of [0.1, 0.9]): SARNN's first 0.02 for both.
+joint_image_noise=0.02
+joint_joint_noise=0.02
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -164,6 +167,7 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
   --language-weight $joint_language_weight \
+  --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
