@@ -28,21 +28,6 @@ void track_reach(Reach& reach, const Scene& scene, int step, const Joints& targe
   }
 }
 
-nlohmann::json reach_json(const Reach& reach) {
-  nlohmann::json closest, offsets;
-  for (CubeColour c : kAllColours) {
-    const auto i = static_cast<size_t>(c);
-    closest[colour_name(c)] =
-        std::isfinite(reach.closest_m[i]) ? nlohmann::json(reach.closest_m[i]) : nullptr;
-    const Eigen::Vector3d& o = reach.offset_at_first_close[i];
-    offsets[colour_name(c)] = {o.x(), o.y(), o.z()};
-  }
-  nlohmann::json first_close = nullptr;
-  if (reach.first_close_step >= 0)
-    first_close = {{"step", reach.first_close_step}, {"tcp_offset_m", offsets}};
-  return {{"closest_m", closest}, {"first_close", first_close}};
-}
-
 }  // namespace
 
 EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
@@ -104,6 +89,21 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, cons
   result.policy_ms = act / n;
   result.policy_report = policy.report();
   return result;
+}
+
+nlohmann::json reach_json(const Reach& reach) {
+  nlohmann::json closest, offsets;
+  for (CubeColour c : kAllColours) {
+    const auto i = static_cast<size_t>(c);
+    closest[colour_name(c)] =
+        std::isfinite(reach.closest_m[i]) ? nlohmann::json(reach.closest_m[i]) : nullptr;
+    const Eigen::Vector3d& o = reach.offset_at_first_close[i];
+    offsets[colour_name(c)] = {o.x(), o.y(), o.z()};
+  }
+  nlohmann::json first_close = nullptr;
+  if (reach.first_close_step >= 0)
+    first_close = {{"step", reach.first_close_step}, {"tcp_offset_m", offsets}};
+  return {{"closest_m", closest}, {"first_close", first_close}};
 }
 
 nlohmann::json result_json(const EpisodeResult& r) {

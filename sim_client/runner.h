@@ -65,6 +65,10 @@ struct EpisodeResult {
 EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, const EpisodeSpec& spec,
                           const RunOptions& options = {});
 
+// `"closest_m"` per colour (null without a step) and `"first_close"`: null, or the step and
+// `"tcp_offset_m"` per colour, [x, y, z].
+nlohmann::json reach_json(const Reach& reach);
+
 // The result file's JSON: the episode as in a spec file, the outcome and the
 // policy's report (no frames or joint trajectories).
 nlohmann::json result_json(const EpisodeResult& result);

@@ -79,6 +79,7 @@ json trace_json(const EpisodeResult& r, const LocalPolicy& policy) {
           {"episode", episode_spec_json(r.spec)},
           {"success", r.success},
           {"reason", r.reason},
+          {"reach", reach_json(r.reach)},
           {"model",
            {{"model_version", engine.model_version()},
             {"image_size", engine.image_size()},

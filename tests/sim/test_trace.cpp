@@ -74,6 +74,8 @@ TEST_F(Traces, TraceJsonHoldsEveryStepWithTheLstmAndTheAttentionOfEveryLayerAndH
     EXPECT_EQ(t["format"], "slv-trace");
     EXPECT_EQ(t["episode"]["id"], id);
     EXPECT_TRUE(t["success"].is_boolean());
+    EXPECT_EQ(t["reach"]["closest_m"].size(), 3u);
+    EXPECT_TRUE(t["reach"].contains("first_close"));
     EXPECT_EQ(t["regression"]["slv"].size(), 5u);
     EXPECT_EQ(t["regression"]["er"]["loss"].size(), size_t(kErIterations + 1));
     EXPECT_TRUE(t["regression"]["decoded_instruction"].is_string());
