@@ -78,6 +78,8 @@ joint_lr_milestone=120
 # so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
 # about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
+# An SLV per demonstration, as the paper (sequence), or one per instruction (instruction).
+joint_slv_per=sequence
 # Gamma, the language loss's weight: the paper's 0.1 (see LM_TEXT above for 1).
 joint_language_weight=0.1
 # The noise on the inputs (std, in the normalised units of [0.1, 0.9]): SARNN's first 0.02 for both.
@@ -167,7 +169,7 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
   --language-weight $joint_language_weight \
-  --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
+  --image-noise $joint_image_noise --joint-noise $joint_joint_noise --slv-per $joint_slv_per \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")

@@ -76,6 +76,9 @@ struct JointArgs {
   // Where the served regression starts: "zero" (the paper) or "tasks" (zero and each task's mean
   // training SLV, ErOptions::starts).
   std::string er_starts = "zero";
+  // "sequence": an SLV per training sequence (the paper); "instruction": the sequences of one
+  // instruction (DatasetSequence::task, the same task and cubes) share one.
+  std::string slv_per = "sequence";
   Schedule schedule{"joint", 100, 10, false};
 };
 
@@ -181,14 +184,16 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << ", RAdam learning rate " << a.options.learning_rate;
   if (a.options.lr_milestone > 0)
     card << ", x" << a.options.lr_gamma << " after epoch " << a.options.lr_milestone;
-  card << " (SLVs: x" << a.options.slv_learning_rate_scale << ")\n- input noise: images "
-       << a.options.image_noise << ", joints " << a.options.joint_noise
-       << "\n- loss weights: joint " << config.weights.joint << ", image and points "
-       << config.weights.sensory << ", language " << config.weights.language
-       << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
-       << common.seed << ", threads " << common.threads
-       << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
-       << std::defaultfloat << std::setprecision(6)
+  card << " (SLVs: x" << a.options.slv_learning_rate_scale << ")\n- SLVs: "
+       << (a.slv_per == "instruction" ? "one per instruction, shared by its sequences"
+                                      : "one per sequence")
+       << "\n- input noise: images " << a.options.image_noise << ", joints "
+       << a.options.joint_noise << "\n- loss weights: joint " << config.weights.joint
+       << ", image and points " << config.weights.sensory << ", language "
+       << config.weights.language << "\n- batches of similar length, jitter "
+       << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
+       << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
+       << outcome.seconds << std::defaultfloat << std::setprecision(6)
        << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
        << a.er.learning_rate << ", from "
        << (a.er_starts == "tasks" ? "zero and each task's mean training SLV, the lowest loss kept"
@@ -325,7 +330,13 @@ void run_joint(const JointArgs& a, const Common& common) {
   model.parameters().assign(rwkv.weights, "rwkv.");
   TrainOptions options = a.options;
   options.seed = common.seed;
-  Trainer trainer(model, tokenize(data, tokenizer), options);
+  std::vector<size_t> slv_rows;
+  if (a.slv_per == "instruction") {
+    std::vector<std::string> instructions;
+    for (const DatasetSequence& s : data) instructions.push_back(s.task);
+    slv_rows = shared_slv_rows(instructions);
+  }
+  Trainer trainer(model, tokenize(data, tokenizer), options, slv_rows);
   EpochHooks hooks = checkpoint_hooks(trainer);
   hooks.run = [&] {
     const EpochStats s = trainer.run_epoch();
@@ -341,12 +352,12 @@ void run_joint(const JointArgs& a, const Common& common) {
   nlohmann::json masks = nlohmann::json::object();
   if (stamp.is_object()) masks = mask_options_json(parse_mask_options(stamp.at("mask_options")));
   ErOptions er = a.er;
-  if (a.er_starts == "tasks") er.starts = task_mean_slvs(data, trainer.slvs());
+  if (a.er_starts == "tasks") er.starts = task_mean_slvs(data, trainer.sequence_slvs());
   const BundleInfo info{config, normalisation, er, masks,
                         model_card(a, common, config, normalisation, data, outcome)};
   const std::string out = (fs::path(a.schedule.out) / kBundleDir).string();
   save_bundle(out, model, tokenizer, info, a.dtype == "f16" ? DType::F16 : DType::F32);
-  const std::string slvs = training_slvs_json(a.data, data, trainer.slvs()).dump(1) + "\n";
+  const std::string slvs = training_slvs_json(a.data, data, trainer.sequence_slvs()).dump(1) + "\n";
   write_file_bytes((fs::path(out) / kTrainingSlvsFile).string(), slvs.data(), slvs.size());
   std::cerr << "wrote the model bundle " << out << "\n";
 }
@@ -528,6 +539,12 @@ int main(int argc, char** argv) {
                    "Where the bundle's error regression starts: zero (the paper) or tasks (also "
                    "from each task's mean training SLV, keeping the run with the lowest loss)")
       ->check(CLI::IsMember({"zero", "tasks"}));
+  joint
+      ->add_option("--slv-per", joint_args.slv_per,
+                   "An SLV per training sequence (the paper) or per instruction (the sequences of "
+                   "the same task and cubes share one, so the motion cannot keep a sequence's "
+                   "layout in it)")
+      ->check(CLI::IsMember({"sequence", "instruction"}));
   joint->add_option("--dtype", joint_args.dtype, "Weights of the bundle")
       ->check(CLI::IsMember({"f32", "f16"}));
   add_schedule(joint, joint_args.schedule)

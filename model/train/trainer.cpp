@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "train/training_state.h"
@@ -33,13 +34,45 @@ void place(const Tensor& from, Tensor& into, Index row) {
   into.data.segment(row * per_row, from.numel()) = from.data;
 }
 
+// Each sequence's own row when none are given; otherwise checked to number the rows densely.
+std::vector<size_t> checked_slv_rows(std::vector<size_t> rows, size_t sequences) {
+  if (rows.empty()) {
+    for (size_t i = 0; i < sequences; ++i) rows.push_back(i);
+    return rows;
+  }
+  if (rows.size() != sequences) {
+    throw std::invalid_argument(std::to_string(rows.size()) + " SLV rows given for " +
+                                std::to_string(sequences) + " sequences");
+  }
+  const size_t count = *std::max_element(rows.begin(), rows.end()) + 1;
+  std::vector<bool> used(count, false);
+  for (size_t r : rows) used[r] = true;
+  if (std::find(used.begin(), used.end(), false) != used.end())
+    throw std::invalid_argument("an SLV row below the largest is not used by any sequence");
+  return rows;
+}
+
+Index row_count(const std::vector<size_t>& rows) {
+  return rows.empty() ? 0 : Index(*std::max_element(rows.begin(), rows.end()) + 1);
+}
+
 }  // namespace
 
-Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options)
+std::vector<size_t> shared_slv_rows(const std::vector<std::string>& keys) {
+  std::map<std::string, size_t> row_of;
+  std::vector<size_t> rows;
+  for (const std::string& key : keys)
+    rows.push_back(row_of.try_emplace(key, row_of.size()).first->second);
+  return rows;
+}
+
+Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options,
+                 std::vector<size_t> slv_rows)
     : model_(model),
       data_(std::move(data)),
       options_(options),
-      slvs_("slv.table", Tensor({static_cast<Index>(data_.size()), model.config().slv.dim})),
+      slv_rows_(checked_slv_rows(std::move(slv_rows), data_.size())),
+      slvs_("slv.table", Tensor({row_count(slv_rows_), model.config().slv.dim})),
       trained_(joint_training_parameters(model.parameters(), &slvs_)),
       optimiser_(trained_, RAdamOptions{options.learning_rate}),
       rng_(options.seed) {
@@ -78,7 +111,7 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
     batch.lengths.push_back(s.images.shape[0]);
     std::uniform_int_distribution<size_t> pick(0, s.instructions.size() - 1);
     batch.instructions.push_back(s.instructions[pick(rng_)]);
-    rows.push_back(static_cast<int>(members[i]));
+    rows.push_back(static_cast<int>(slv_rows_[members[i]]));
   }
   batch.input_images = batch.images;
   batch.input_joints = batch.joints;
@@ -86,6 +119,15 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
   add_noise(batch.input_joints, options_.joint_noise, rng_);
   *slv_rows = ops::embedding(slvs_.var(), rows);
   return batch;
+}
+
+Tensor Trainer::sequence_slvs() const {
+  const Index dim = slvs_.value().shape[1];
+  Tensor out({Index(data_.size()), dim});
+  for (size_t i = 0; i < data_.size(); ++i)
+    out.data.segment(Index(i) * dim, dim) =
+        slvs_.value().data.segment(Index(slv_rows_[i]) * dim, dim);
+  return out;
 }
 
 double Trainer::learning_rate(int epoch) const {

@@ -1,8 +1,8 @@
 // Joint training (§4.5): SATrRNN, the SLV connectors and one SLV per training
-// sequence learn together with RAdam while the RWKV stays frozen. Every step
-// draws a paraphrase of each sequence's instruction and adds Gaussian noise to
-// the input images and joints (targets stay clean); full BPTT over each
-// sequence, sequences batched and padded with masks.
+// sequence (or one shared by the sequences of an instruction) learn together with RAdam while the
+// RWKV stays frozen. Every step draws a paraphrase of each sequence's instruction and adds Gaussian
+// noise to the input images and joints (targets stay clean); full BPTT over each sequence,
+// sequences batched and padded with masks.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +14,10 @@
 #include "train/length_batches.h"
 
 namespace slv {
+
+// The SLV table's row of each sequence when the sequences with equal keys share one: one row per
+// distinct key, numbered in the order the keys first appear (keys "a", "b", "a" give 0, 1, 0).
+std::vector<size_t> shared_slv_rows(const std::vector<std::string>& keys);
 
 // One demonstration, normalised: images and masked images [T, 3, S, S], joints [T, joints].
 struct TrainingSequence {
@@ -53,15 +57,18 @@ struct EpochStats {
 
 class Trainer {
  public:
-  // Freezes the RWKV; everything else in the model trains.
-  Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options);
+  // Freezes the RWKV; everything else in the model trains. `slv_rows` gives each sequence its row
+  // of the SLV table (rows 0..R-1, each used): empty gives every sequence its own, as the paper.
+  // Throws std::invalid_argument for a list of another length or with an unused row.
+  Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOptions options,
+          std::vector<size_t> slv_rows = {});
 
   EpochStats run_epoch();
   int epochs_done() const { return epoch_; }
   // The base learning rate of 1-based epoch `epoch` (the schedule of TrainOptions).
   double learning_rate(int epoch) const;
-  // The learned SLVs, one row per training sequence [N, dim].
-  const Tensor& slvs() const { return slvs_.value(); }
+  // The learned SLV of each training sequence [N, dim] (sequences that share a row, the same).
+  Tensor sequence_slvs() const;
 
   // Everything needed to continue bit for bit: weights, SLVs, optimiser
   // state, epoch and random state (a safetensors file).
@@ -74,6 +81,7 @@ class Trainer {
   JointModel& model_;
   std::vector<TrainingSequence> data_;
   TrainOptions options_;
+  std::vector<size_t> slv_rows_;  // per sequence
   Parameter slvs_;
   std::vector<Parameter*> trained_;  // the model's trainable weights, then the SLVs
   RAdam optimiser_;

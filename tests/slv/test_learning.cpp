@@ -196,14 +196,15 @@ TEST(LearningProof, LossesFallAndTheErrorRegressionRecognisesUnseenInstructions)
   if (std::getenv("LEARNING_VERBOSE")) {
     for (int i = 0; i < 8; ++i) {
       std::printf("train slv %d (behaviour %d):", i, behaviour[i]);
-      for (int k = 0; k < 5; ++k) std::printf(" %.3f", trainer.slvs().data[i * 5 + k]);
+      for (int k = 0; k < 5; ++k) std::printf(" %.3f", trainer.sequence_slvs().data[i * 5 + k]);
       std::printf("\n");
     }
   }
   // 3. Error regression on held-out instructions and new layouts: its SLV
   // must lie nearer the mean training SLV of the named behaviour than the other's.
   Eigen::MatrixXf centroids = Eigen::MatrixXf::Zero(2, 5);
-  for (int i = 0; i < 8; ++i) centroids.row(behaviour[i]) += trainer.slvs().matrix(8, 5).row(i) / 4;
+  for (int i = 0; i < 8; ++i)
+    centroids.row(behaviour[i]) += trainer.sequence_slvs().matrix(8, 5).row(i) / 4;
   const ErOptions er;  // the defaults: 10 iterations, learning rate 0.05, gradient norm <= 1
   int right = 0;
   for (int trial = 0; trial < 10; ++trial) {

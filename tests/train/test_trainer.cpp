@@ -1,7 +1,7 @@
 // Joint training: the losses fall, the RWKV stays put, a run resumed from a
 // checkpoint continues exactly as the uninterrupted run (across a learning-rate
-// milestone), the rate drops after the milestone, and batches group sequences of
-// similar length.
+// milestone), the rate drops after the milestone, sequences can share an SLV, and batches group
+// sequences of similar length.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -58,7 +58,7 @@ TEST(Trainer, ShortTrainingLowersTheLossAndLeavesTheRwkvAlone) {
   for (Parameter* p : model.parameters().all("rwkv.")) {
     EXPECT_TRUE((p->value().data == before.at(p->name()).data).all()) << p->name();
   }
-  EXPECT_GT(trainer.slvs().data.abs().maxCoeff(), 0.0f);  // the SLVs learn too
+  EXPECT_GT(trainer.sequence_slvs().data.abs().maxCoeff(), 0.0f);  // the SLVs learn too
 }
 
 TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
@@ -90,7 +90,7 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
   const EpochStats got = resumed.run_epoch();
   EXPECT_EQ(got.epoch, expected.epoch);
   EXPECT_EQ(got.total, expected.total);
-  EXPECT_TRUE((resumed.slvs().data == straight.slvs().data).all());
+  EXPECT_TRUE((resumed.sequence_slvs().data == straight.sequence_slvs().data).all());
   for (Parameter* p : a.parameters().all()) {
     EXPECT_TRUE((p->value().data == b.parameters().at(p->name()).value().data).all()) << p->name();
   }
@@ -124,6 +124,35 @@ TEST(Trainer, EpochsAfterTheMilestoneTrainAtTheLowerRate) {
   EXPECT_GT(first, 0.0);
   EXPECT_LT(second, 0.01 * first);
   EXPECT_GT(second, 0.0);
+}
+
+TEST(SharedSlvRows, NumberTheKeysInTheOrderTheyFirstAppear) {
+  EXPECT_EQ(shared_slv_rows({"b", "a", "b", "c", "a"}), (std::vector<size_t>{0, 1, 0, 2, 1}));
+  EXPECT_TRUE(shared_slv_rows({}).empty());
+}
+
+TEST(Trainer, SequencesGivenOneSlvRowLearnOneSlv) {
+  TrainOptions options;
+  options.batch_size = 2;
+  Rng rng(1);
+  JointModel model(small_joint_config(), rng);
+  Trainer trainer(model, sliding_squares(rng), options, {0, 1, 0});
+  for (int e = 0; e < 3; ++e) trainer.run_epoch();
+  const Tensor slvs = trainer.sequence_slvs();
+  ASSERT_EQ(slvs.shape, (Shape{3, small_joint_config().slv.dim}));
+  const auto row = [&](Index i) { return slvs.matrix(3, slvs.shape[1]).row(i); };
+  EXPECT_GT(row(0).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_TRUE((row(0).array() == row(2).array()).all());
+  EXPECT_FALSE((row(0).array() == row(1).array()).all());
+}
+
+TEST(Trainer, RefusesSlvRowsOfAnotherCountOrWithAGap) {
+  Rng rng(1);
+  JointModel model(small_joint_config(), rng);
+  for (const std::vector<size_t>& rows :
+       {std::vector<size_t>{0, 1}, std::vector<size_t>{0, 2, 0}}) {
+    EXPECT_THROW(Trainer(model, sliding_squares(rng), TrainOptions{}, rows), std::invalid_argument);
+  }
 }
 
 // Every sequence in exactly one batch; without jitter the batches are runs of the sorted lengths,
