@@ -209,6 +209,11 @@ EpisodeOutcome outcome_of(const json& file) {
     o.seconds = file.at("seconds").get<double>();
     const json& version = file.at("model_version");
     o.model_version = version.is_string() ? version.get<std::string>() : "";
+    if (file.contains("reach") && file["reach"].at("first_close").is_object()) {
+      const json& offset =
+          file["reach"]["first_close"].at("tcp_offset_m").at(episode.at("cube").get<std::string>());
+      o.close_miss_m = std::hypot(offset.at(0).get<double>(), offset.at(1).get<double>());
+    }
     if (!o.success && o.cause.empty()) throw std::invalid_argument("a failure without a cause");
     return o;
   } catch (const json::exception& e) {

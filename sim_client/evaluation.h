@@ -15,7 +15,8 @@
 //   episodes/<condition>/<id>.json  result_json() plus the fields of evaluation_fields()
 //   summary.json                   per cell (task, case, condition) successes and episodes, and
 //                                  failure causes; model versions, server, wall time
-//   table.md                       the counts as in Table II, the paper's figures, the causes
+//   table.md                       the counts as in Table II, the paper's figures, the causes,
+//                                  and where the hand first closed
 //
 // Failure causes, stable codes (an episode that succeeded has none):
 //   error              a request failed (the server's answer is in the result's "error")
@@ -114,6 +115,9 @@ struct EpisodeOutcome {
   std::string cause;  // empty on success
   double seconds = 0;
   std::string model_version;  // empty when the policy reported none
+  // The TCP's horizontal distance from the named cube's centre (m) when the policy first told the
+  // gripper to close (the result's reach); none if it never did, or for a file without a reach.
+  std::optional<double> close_miss_m;
 };
 
 // The fields an evaluation adds to result_json(): condition, case, er_iterations_requested,

@@ -95,6 +95,18 @@ std::string count_cell(const Cell* c) {
   return buffer;
 }
 
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+std::string centimetres(double metres) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.1f cm", 100 * metres);
+  return buffer;
+}
+
 }  // namespace
 
 json summary_json(const std::vector<EpisodeOutcome>& outcomes, const RunInfo& info) {
@@ -185,6 +197,27 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
         list += (list.empty() ? "" : ", ") + cause + " " + std::to_string(n);
       md << "| " << capitalised(task_name(task)) << " | " << condition_title(condition) << " | "
          << f.failures << "/" << f.episodes << " | " << (list.empty() ? "–" : list) << " |\n";
+    }
+  }
+  md << "\n## Where the hand first closed\n\nThe TCP's horizontal distance from the named "
+        "cube's centre when the policy first told the gripper to close (the result files' "
+        "`reach`).\n\n| Task | Condition | Episodes | Closed | Within 2 cm | Median miss |\n"
+        "|---|---|---|---|---|---|\n";
+  for (Task task : kTasks) {
+    for (const char* condition : kConditions) {
+      std::vector<double> misses;
+      int episodes = 0;
+      for (const EpisodeOutcome& o : outcomes) {
+        if (o.task != task || o.condition != condition) continue;
+        ++episodes;
+        if (o.close_miss_m) misses.push_back(*o.close_miss_m);
+      }
+      if (episodes == 0) continue;
+      const auto within =
+          std::count_if(misses.begin(), misses.end(), [](double m) { return m <= kCubeHalfSize; });
+      md << "| " << capitalised(task_name(task)) << " | " << condition_title(condition) << " | "
+         << episodes << " | " << misses.size() << " | " << within << " | "
+         << (misses.empty() ? "–" : centimetres(median(misses))) << " |\n";
     }
   }
   // A resumed run may keep results that another model gave: the table says so.
