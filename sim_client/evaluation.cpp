@@ -209,10 +209,15 @@ EpisodeOutcome outcome_of(const json& file) {
     o.seconds = file.at("seconds").get<double>();
     const json& version = file.at("model_version");
     o.model_version = version.is_string() ? version.get<std::string>() : "";
-    if (file.contains("reach") && file["reach"].at("first_close").is_object()) {
-      const json& offset =
-          file["reach"]["first_close"].at("tcp_offset_m").at(episode.at("cube").get<std::string>());
-      o.close_miss_m = std::hypot(offset.at(0).get<double>(), offset.at(1).get<double>());
+    if (file.contains("reach")) {
+      const json& reach = file["reach"];
+      const std::string cube = episode.at("cube").get<std::string>();
+      if (const json& closest = reach.at("closest_m").at(cube); closest.is_number())
+        o.closest_m = closest.get<double>();
+      if (const json& close = reach.at("first_close"); close.is_object()) {
+        const json& offset = close.at("tcp_offset_m").at(cube);
+        o.close_miss_m = std::hypot(offset.at(0).get<double>(), offset.at(1).get<double>());
+      }
     }
     if (!o.success && o.cause.empty()) throw std::invalid_argument("a failure without a cause");
     return o;

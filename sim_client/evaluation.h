@@ -16,7 +16,7 @@
 //   summary.json                   per cell (task, case, condition) successes and episodes, and
 //                                  failure causes; model versions, server, wall time
 //   table.md                       the counts as in Table II, the paper's figures, the causes,
-//                                  and where the hand first closed
+//                                  and how near the hand came to the named cube
 //
 // Failure causes, stable codes (an episode that succeeded has none):
 //   error              a request failed (the server's answer is in the result's "error")
@@ -115,9 +115,10 @@ struct EpisodeOutcome {
   std::string cause;  // empty on success
   double seconds = 0;
   std::string model_version;  // empty when the policy reported none
-  // The TCP's horizontal distance from the named cube's centre (m) when the policy first told the
-  // gripper to close (the result's reach); none if it never did, or for a file without a reach.
-  std::optional<double> close_miss_m;
+  // From the result's reach (none for a file without one): the TCP's closest distance to the
+  // named cube's centre (m), and its horizontal distance from it when the policy first told the
+  // gripper to close (none if it never did).
+  std::optional<double> closest_m, close_miss_m;
 };
 
 // The fields an evaluation adds to result_json(): condition, case, er_iterations_requested,

@@ -199,24 +199,32 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
          << f.failures << "/" << f.episodes << " | " << (list.empty() ? "–" : list) << " |\n";
     }
   }
-  md << "\n## Where the hand first closed\n\nThe TCP's horizontal distance from the named "
-        "cube's centre when the policy first told the gripper to close (the result files' "
-        "`reach`).\n\n| Task | Condition | Episodes | Closed | Within 2 cm | Median miss |\n"
-        "|---|---|---|---|---|---|\n";
+  // Roll pushes with the hand closed from the start, so where it first closed says nothing there.
+  md << "\n## How near the hand came to the named cube\n\nFrom the result files' `reach`: the "
+        "TCP's closest distance to the cube's centre, and its horizontal distance from it when "
+        "the policy first told the gripper to close (Lift and Stack; Roll pushes with a closed "
+        "hand).\n\n| Task | Condition | Episodes | Median closest | Closed | Closed within 2 cm | "
+        "Median miss at the close |\n|---|---|---|---|---|---|---|\n";
   for (Task task : kTasks) {
     for (const char* condition : kConditions) {
-      std::vector<double> misses;
+      std::vector<double> closest, misses;
       int episodes = 0;
       for (const EpisodeOutcome& o : outcomes) {
         if (o.task != task || o.condition != condition) continue;
         ++episodes;
+        if (o.closest_m) closest.push_back(*o.closest_m);
         if (o.close_miss_m) misses.push_back(*o.close_miss_m);
       }
       if (episodes == 0) continue;
+      md << "| " << capitalised(task_name(task)) << " | " << condition_title(condition) << " | "
+         << episodes << " | " << (closest.empty() ? "–" : centimetres(median(closest))) << " | ";
+      if (task == Task::Roll) {
+        md << "– | – | – |\n";
+        continue;
+      }
       const auto within =
           std::count_if(misses.begin(), misses.end(), [](double m) { return m <= kCubeHalfSize; });
-      md << "| " << capitalised(task_name(task)) << " | " << condition_title(condition) << " | "
-         << episodes << " | " << misses.size() << " | " << within << " | "
+      md << misses.size() << " | " << within << " | "
          << (misses.empty() ? "–" : centimetres(median(misses))) << " |\n";
     }
   }

@@ -195,13 +195,17 @@ TEST(Evaluation, FieldsOfAResultReadBackAsItsOutcome) {
   EXPECT_EQ(o.model_version, "abc");
   EXPECT_DOUBLE_EQ(o.seconds, 1.5);
   EXPECT_FALSE(o.close_miss_m) << "never told to close";
+  EXPECT_FALSE(o.closest_m) << "no step";
+  r.reach.closest_m[size_t(CubeColour::Blue)] = 0.02;
   r.reach.first_close_step = 12;
   r.reach.offset_at_first_close[size_t(CubeColour::Blue)] = {0.03, -0.04, 0.01};
   json closed = result_json(r);
   closed.update(evaluation_fields(r, {"er", -1}, 1.5));
   EXPECT_DOUBLE_EQ(outcome_of(closed).close_miss_m.value(), 0.05);
+  EXPECT_DOUBLE_EQ(outcome_of(closed).closest_m.value(), 0.02);
   closed.erase("reach");  // a file written before results had it
   EXPECT_FALSE(outcome_of(closed).close_miss_m);
+  EXPECT_FALSE(outcome_of(closed).closest_m);
 
   json error = result_json(r);
   error.update(evaluation_fields(r, {"no-er", 0}, 0.1, "/v1/sessions: 400 invalid_field: x"));
@@ -267,21 +271,31 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
       << table_markdown(mixed);
 }
 
-TEST(EvaluationReport, TableSaysHowNearTheNamedCubeTheHandFirstClosed) {
+TEST(EvaluationReport, TableSaysHowNearTheNamedCubeTheHandCame) {
   std::vector<EpisodeOutcome> outcomes = fixed_outcomes();
-  // Lift without ER: misses of 1, 3 and 5 cm in three of its eight episodes.
-  int given = 0;
+  // Lift without ER: closed 1, 3 and 5 cm beside the cube in three of its eight episodes, and
+  // came within 1 cm of it in all three. Roll with ER: came 4 and 6 cm near, closed beside it.
+  int lift = 0, roll = 0;
   for (EpisodeOutcome& o : outcomes) {
-    if (o.task == Task::Lift && o.condition == "no-er" && given < 3)
-      o.close_miss_m = 0.01 + 0.02 * given++;
+    if (o.task == Task::Lift && o.condition == "no-er" && lift < 3) {
+      o.close_miss_m = 0.01 + 0.02 * lift++;
+      o.closest_m = 0.01;
+    }
+    if (o.task == Task::Roll && roll < 2) {
+      o.closest_m = 0.04 + 0.02 * roll++;
+      o.close_miss_m = 0.0;
+    }
   }
   const std::string md = table_markdown(outcomes);
-  EXPECT_NE(md.find("| Task | Condition | Episodes | Closed | Within 2 cm | Median miss |\n"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| Task | Condition | Episodes | Median closest | Closed | Closed within 2 cm | "
+              "Median miss at the close |\n"),
+      std::string::npos)
       << md;
-  EXPECT_NE(md.find("| Lift | without ER | 8 | 3 | 1 | 3.0 cm |\n"), std::string::npos) << md;
-  EXPECT_NE(md.find("| Lift | with ER | 8 | 0 | 0 | – |\n"), std::string::npos) << md;
-  EXPECT_NE(md.find("| Roll | with ER | 3 | 0 | 0 | – |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Lift | without ER | 8 | 1.0 cm | 3 | 1 | 3.0 cm |\n"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Lift | with ER | 8 | – | 0 | 0 | – |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Roll | with ER | 3 | 5.0 cm | – | – | – |\n"), std::string::npos) << md;
   EXPECT_EQ(md.find("| Roll | without ER |"), std::string::npos) << md;
 }
 
