@@ -252,6 +252,26 @@ TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle)
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
               HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
 }
+TEST_F(SlvTrain, SequencesOfOneInstructionShareAnSlvWithSlvPerInstruction) {
+  prepare();
+  std::vector<DatasetSequence> data = read_dataset((dir_ / "data").string());
+  data[2].task = data[0].task;  // the first and the last now show the same instruction
+  write_dataset((dir_ / "data").string(), data);
+  for (const std::string per : {"sequence", "instruction"}) {
+    SCOPED_TRACE(per);
+    ASSERT_EQ(run(joint(per, 2, "--slv-per " + per)), 0) << err_;
+    const json slvs = json::parse(read(dir_ / per / "bundle/training_slvs.json"))["sequences"];
+    ASSERT_EQ(slvs.size(), 3u);
+    EXPECT_EQ(slvs[0]["slv"] == slvs[2]["slv"], per == "instruction");
+    EXPECT_NE(slvs[0]["slv"], slvs[1]["slv"]);
+    EXPECT_THAT(
+        read(dir_ / per / "bundle/card.md"),
+        HasSubstr(per == "instruction" ? "- SLVs: one per instruction, shared by its sequences\n"
+                                       : "- SLVs: one per sequence\n"));
+  }
+  EXPECT_EQ(run(joint("bad", 0, "--slv-per demonstration")), 1);
+}
+
 // scripts/wordnet-text.sh, the language model's general English, on one synset of each part of
 // speech in WordNet's data-file format (a licence header of lines that start with spaces first).
 TEST_F(SlvTrain, WordnetTextHasEverySynonymSetGlossAndExampleOnALine) {
