@@ -92,17 +92,19 @@ EpisodeResult run_episode(Scene& scene, Renderer& renderer, Policy& policy, cons
 }
 
 nlohmann::json reach_json(const Reach& reach) {
-  nlohmann::json closest, offsets;
+  nlohmann::json closest, first_close = nullptr;
   for (CubeColour c : kAllColours) {
-    const auto i = static_cast<size_t>(c);
-    closest[colour_name(c)] =
-        std::isfinite(reach.closest_m[i]) ? nlohmann::json(reach.closest_m[i]) : nullptr;
-    const Eigen::Vector3d& o = reach.offset_at_first_close[i];
-    offsets[colour_name(c)] = {o.x(), o.y(), o.z()};
+    const double d = reach.closest_m[static_cast<size_t>(c)];
+    closest[colour_name(c)] = std::isfinite(d) ? nlohmann::json(d) : nullptr;
   }
-  nlohmann::json first_close = nullptr;
-  if (reach.first_close_step >= 0)
+  if (reach.first_close_step >= 0) {
+    nlohmann::json offsets;
+    for (CubeColour c : kAllColours) {
+      const Eigen::Vector3d& o = reach.offset_at_first_close[static_cast<size_t>(c)];
+      offsets[colour_name(c)] = {o.x(), o.y(), o.z()};
+    }
     first_close = {{"step", reach.first_close_step}, {"tcp_offset_m", offsets}};
+  }
   return {{"closest_m", closest}, {"first_close", first_close}};
 }
 

@@ -45,7 +45,8 @@ struct Reach {
   // Indexed by CubeColour; kNoStep (null in the JSON) if the episode took no step.
   std::array<double, kCubes> closest_m{kNoStep, kNoStep, kNoStep};
   int first_close_step = -1;  // -1: never told to close
-  std::array<Eigen::Vector3d, kCubes> offset_at_first_close{};
+  std::array<Eigen::Vector3d, kCubes> offset_at_first_close{
+      Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
 };
 
 struct EpisodeResult {
