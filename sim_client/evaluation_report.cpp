@@ -43,13 +43,21 @@ struct TaskFailures {
   std::map<std::string, int> causes;
 };
 
+// The episodes of one task under one condition, over every case.
+std::vector<const EpisodeOutcome*> episodes_of(const std::vector<EpisodeOutcome>& outcomes,
+                                               Task task, const std::string& condition) {
+  std::vector<const EpisodeOutcome*> out;
+  for (const EpisodeOutcome& o : outcomes)
+    if (o.task == task && o.condition == condition) out.push_back(&o);
+  return out;
+}
+
 TaskFailures task_failures(const std::vector<EpisodeOutcome>& outcomes, Task task,
                            const std::string& condition) {
   TaskFailures f;
-  for (const EpisodeOutcome& o : outcomes) {
-    if (o.task != task || o.condition != condition) continue;
+  for (const EpisodeOutcome* o : episodes_of(outcomes, task, condition)) {
     ++f.episodes;
-    if (!o.success) ++f.failures, ++f.causes[o.cause];
+    if (!o->success) ++f.failures, ++f.causes[o->cause];
   }
   return f;
 }
@@ -93,12 +101,6 @@ std::string count_cell(const Cell* c) {
   std::snprintf(buffer, sizeof buffer, "%d/%d (%.0f %%)", c->successes, c->episodes,
                 100.0 * c->successes / c->episodes);
   return buffer;
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 std::string centimetres(double metres) {
@@ -207,17 +209,16 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
         "Median miss at the close |\n|---|---|---|---|---|---|---|\n";
   for (Task task : kTasks) {
     for (const char* condition : kConditions) {
+      const std::vector<const EpisodeOutcome*> episodes = episodes_of(outcomes, task, condition);
+      if (episodes.empty()) continue;
       std::vector<double> closest, misses;
-      int episodes = 0;
-      for (const EpisodeOutcome& o : outcomes) {
-        if (o.task != task || o.condition != condition) continue;
-        ++episodes;
-        if (o.closest_m) closest.push_back(*o.closest_m);
-        if (o.close_miss_m) misses.push_back(*o.close_miss_m);
+      for (const EpisodeOutcome* o : episodes) {
+        if (o->closest_m) closest.push_back(*o->closest_m);
+        if (o->close_miss_m) misses.push_back(*o->close_miss_m);
       }
-      if (episodes == 0) continue;
       md << "| " << capitalised(task_name(task)) << " | " << condition_title(condition) << " | "
-         << episodes << " | " << (closest.empty() ? "–" : centimetres(median(closest))) << " | ";
+         << episodes.size() << " | " << (closest.empty() ? "–" : centimetres(median(closest)))
+         << " | ";
       if (task == Task::Roll) {
         md << "– | – | – |\n";
         continue;

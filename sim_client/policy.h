@@ -35,11 +35,19 @@ class Policy {
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
 };
 
+// The median of a non-empty list: the mean of the two middle values when their count is even.
+inline double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
 // The median, the largest and the count of per-step times (ms), as policies report them.
-inline nlohmann::json step_times_json(std::vector<double> ms) {
+inline nlohmann::json step_times_json(const std::vector<double>& ms) {
   if (ms.empty()) return nullptr;
-  std::sort(ms.begin(), ms.end());
-  return {{"median", ms[ms.size() / 2]}, {"max", ms.back()}, {"steps", ms.size()}};
+  return {{"median", median(ms)},
+          {"max", *std::max_element(ms.begin(), ms.end())},
+          {"steps", ms.size()}};
 }
 
 // How a learned policy drives the gripper, as EIPL's robosuite control does. The model predicts
