@@ -5,6 +5,7 @@
 //
 // The train/test split, fixed in the grammar tables (paraphrase.cpp):
 //
+// clang-format off
 //   slot        Train                                            Test (held out)
 //   Lift verb   lift, lift up, pick up, raise, hoist             elevate, heave up
 //   Roll verb   roll, roll over, tip over, topple, turn over     flip over, overturn
@@ -15,14 +16,15 @@
 //               "one" ("... on the green one") or none
 //               ("... to the green")
 //   adverb      carefully, gently, slowly                        cautiously, steadily
-//   structure   imperative        "Lift the red cube [adverb]"   can_you      "Can you ...?"
-//               please_first      "Please ..."                   like_you_to  "I would like you to
-//               ..." please_last       "..., please"                  go_ahead_and "Go ahead and
-//               ..." could_you         "Could you ...?"               grab_and     "Grab the red
-//               cube and lift it" want_you_to       "I want you to ..." adverb_first "Carefully
-//               lift the red cube" take_and          "Take the red cube and lift it"
-//   colour      shared by both sides: red, crimson, scarlet; green, lime, emerald; blue, navy,
-//   cobalt
+//   structure   imperative    "Lift the red cube [adverb]"       can_you       "Can you ...?"
+//               please_first  "Please ..."                       like_you_to   "I would like you to ..."
+//               please_last   "..., please"                      go_ahead_and  "Go ahead and ..."
+//               could_you     "Could you ...?"                   grab_and      "Grab the red cube and lift it"
+//               want_you_to   "I want you to ..."
+//               adverb_first  "Carefully lift the red cube"
+//               take_and      "Take the red cube and lift it"
+//   colour      shared by both sides: red, crimson, scarlet; green, lime, emerald; blue, navy, cobalt
+// clang-format on
 //
 // The rules that keep the sets small (the full product would be thousands per meaning):
 //  * Train sentences use Train entries only. A Test sentence holds out exactly one entry (verb,
