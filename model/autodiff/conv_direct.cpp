@@ -36,16 +36,18 @@ std::vector<float> pack_weights(const float* w, Index out_channels, Index taps) 
 }
 
 // Output rows per register block: as many as keep Rows x Count accumulators
-// at 16 or fewer, so that a block with few channels still does several FMAs
-// per weight loaded.
+// within half the vector registers (16 of AVX-512's 32, 8 of AVX2's 16), so
+// that a block with few channels still does several FMAs per weight loaded
+// and the loaded row and weights keep registers of their own.
 constexpr int kMaxRowBlock = 8;
+constexpr int kAccumulators = kVecRegisters / 2;
 constexpr int rows_for(int count) {
-  return count <= 2 ? 8 : count <= 4 ? 4 : 2;
+  return std::clamp(kAccumulators / count, 1, kMaxRowBlock);
 }
 
 using Accumulators = Vec[kMaxRowBlock][kChannelBlock];
 
-// One register block: `Rows` output rows from `i`, columns [j, j + 16),
+// One register block: `Rows` output rows from `i`, columns [j, j + kVecWidth),
 // `Count` channels whose packed weights start at `wp`. The accumulators stay
 // in registers over every tap, and each weight loaded serves every row.
 template <int Rows, int Count>

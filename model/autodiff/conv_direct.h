@@ -1,9 +1,9 @@
 // A direct convolution kernel for the gather direction (see ops_conv.cpp):
 //   dst[o, i, j] (+)= sum over c, a, b of w[o, (c, a, b)] * src[c, i + a, j + b]
-// for a valid k x k window, stride 1. Blocks of 8 output channels by 16 output
-// columns accumulate in registers over all taps, so the image is read straight
-// from its rows: no im2col copy and no GEMM packing, which took over half of a
-// control step's time with the few channels these encoders have.
+// for a valid k x k window, stride 1. Blocks of 8 output channels by one vector
+// of output columns (simd.h: 8 or 16) accumulate in registers over all taps, so the image is read
+// straight from its rows: no im2col copy and no GEMM packing, which took over half of a control
+// step's time with the few channels these encoders have.
 #pragma once
 
 #include <vector>
@@ -17,7 +17,7 @@ class DirectConv {
   // weight [out_channels, channels * kernel * kernel], row-major; packed once.
   DirectConv(const float* weight, Index out_channels, Index channels, Index kernel);
 
-  // The kernel needs output rows at least one column block (16) wide.
+  // The kernel needs output rows at least one vector (kVecWidth) wide.
   static bool applies(Index out_width);
 
   // src [channels, height, width] -> dst [out_channels, height - kernel + 1,

@@ -45,8 +45,9 @@ void forward_block(const float* x, const float* w, Index n, Index k, Index j, fl
 template <int Rows>
 void forward_rows(const float* x, const float* w, Index n, Index k, Index begin, Index end,
                   float* y) {
-  // Two w rows at a time while 2 x Rows accumulators fit in 32 registers.
-  constexpr int kCols = Rows <= 14 ? 2 : 1;
+  // Two w rows at a time while their 2 x Rows accumulators, the x vector and the two w vectors
+  // fit in the vector registers (Rows up to 14 with AVX-512, 6 with AVX2).
+  constexpr int kCols = 2 * Rows + 3 <= kVecRegisters ? 2 : 1;
   Index j = begin;
   for (; j + kCols <= end; j += kCols) forward_block<Rows, kCols>(x, w, n, k, j, y);
   for (; j < end; ++j) forward_block<Rows, 1>(x, w, n, k, j, y);

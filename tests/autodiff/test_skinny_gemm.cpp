@@ -33,7 +33,8 @@ double relative_error(const std::vector<float>& a, const MatrixXdRow& b) {
 }
 
 TEST(SkinnyGemm, MatchesADoublePrecisionProductForEveryRowCount) {
-  const Index n = 203, k = 77;  // neither a whole number of 16-wide vectors nor of 64-row blocks
+  // Neither a whole number of vectors (4, 8 or 16 floats) nor of 64-row blocks.
+  const Index n = 203, k = 77;
   const MatrixXdRow w = random_matrix(n, k, 1);
   const std::vector<float> wf = as_floats(w);
   for (int threads : {1, 2}) {
