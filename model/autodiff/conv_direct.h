@@ -1,9 +1,10 @@
 // A direct convolution kernel for the gather direction (see ops_conv.cpp):
 //   dst[o, i, j] (+)= sum over c, a, b of w[o, (c, a, b)] * src[c, i + a, j + b]
 // for a valid k x k window, stride 1. Blocks of 8 output channels by one vector
-// of output columns (simd.h: 8 or 16) accumulate in registers over all taps, so the image is read
-// straight from its rows: no im2col copy and no GEMM packing, which took over half of a control
-// step's time with the few channels these encoders have.
+// of output columns (simd.h: 4, 8 or 16) accumulate in registers over all taps,
+// so the image is read straight from its rows: no im2col copy and no GEMM
+// packing, which took over half of a control step's time with the few channels
+// these encoders have.
 #pragma once
 
 #include <vector>

@@ -3,7 +3,7 @@
 // NEON). GCC and Clang map it to one register without intrinsics; unaligned loads and stores go
 // through memcpy, which compiles to one vector move. A vector wider than the registers would be
 // split by the compiler, which then keeps the kernels' accumulators in memory: with 16 floats on
-// an AVX2 machine the direct convolution ran at 1.6 GFLOP/s instead of 46 (docs/benchmarks.md).
+// an AVX2 machine the direct convolution ran at 1.6 GFLOP/s instead of 25 (docs/benchmarks.md).
 #pragma once
 
 #include <cstring>
