@@ -85,6 +85,9 @@ joint_language_weight=0.1
 # The noise on the inputs (std, in the normalised units of [0.1, 0.9]): SARNN's first 0.02 for both.
 joint_image_noise=0.02
 joint_joint_noise=0.02
+# The share of the model's own previous prediction in each step's input joints: 0 is the paper's
+# teacher forcing, under which the motion can follow the recorded path once the arm moves.
+joint_joint_feedback=0
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -169,7 +172,8 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
   --language-weight $joint_language_weight \
-  --image-noise $joint_image_noise --joint-noise $joint_joint_noise --slv-per $joint_slv_per \
+  --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
+  --joint-feedback $joint_joint_feedback --slv-per $joint_slv_per \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")

@@ -53,6 +53,8 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
       slv.shape() != Shape{b, config_.slv.dim}) {
     throw std::invalid_argument("batch parts disagree on the number of sequences");
   }
+  if (!(batch.joint_feedback >= 0 && batch.joint_feedback <= 1))
+    throw std::invalid_argument("the joint feedback must lie in [0, 1]");
   const Shape frame{b * steps, 3, size, size};
   const Var images(batch.images), joints(batch.joints);
   const Tensor& input_images = batch.input_images.numel() ? batch.input_images : batch.images;
@@ -60,21 +62,41 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   const Var encoded_points = satrrnn_.extract_points(Var(Tensor(frame, batch.masks_b.data)),
                                                      Var(Tensor(frame, batch.masks_c.data)));
   const Var encoded_features = satrrnn_.extract_features(Var(Tensor(frame, input_images.data)));
-  const Var attended = ops::reshape(
-      satrrnn_.attend(encoded_points, Var(Tensor({b * steps, c.joints}, input_joints.data))),
-      {b, steps, c.tokens() * c.token_width});
+  const Var points = ops::reshape(encoded_points, {b, steps, c.points(), 2});
+  const Var fed_joints(Tensor({b, steps, c.joints}, input_joints.data));
   // The LSTM runs over frames 0..T-2 with the SLV's context at every step.
   const Var context = shared_.motion_context(slv);
   std::vector<ops::LstmState> state = satrrnn_.initial_state(b);
-  std::vector<Var> hidden;
-  for (Index t = 0; t + 1 < steps; ++t) {
-    const Var h = satrrnn_.recur(frames(attended, t, 1), context, state);
-    hidden.push_back(ops::reshape(h, {b, 1, c.lstm_hidden}));
+  std::vector<Var> hidden;  // [B, 1, hidden] per step
+  Var next_joints;          // [B * (T-1), joints]: per step with feedback, else after the loop
+  const float f = batch.joint_feedback;
+  if (f == 0) {
+    // Teacher forcing: the transformer takes every frame in one call.
+    const Var attended = ops::reshape(
+        satrrnn_.attend(encoded_points, ops::reshape(fed_joints, {b * steps, c.joints})),
+        {b, steps, c.tokens() * c.token_width});
+    for (Index t = 0; t + 1 < steps; ++t) {
+      const Var h = satrrnn_.recur(frames(attended, t, 1), context, state);
+      hidden.push_back(ops::reshape(h, {b, 1, c.lstm_hidden}));
+    }
+  } else {
+    // Feedback: a step's input waits for the prediction of the step before.
+    std::vector<Var> predicted;  // [B, 1, joints] per step
+    for (Index t = 0; t + 1 < steps; ++t) {
+      Var in = frames(fed_joints, t, 1);
+      if (t > 0) {
+        in = ops::add(ops::scale(in, 1 - f),
+                      ops::scale(ops::reshape(predicted.back(), {b, c.joints}), f));
+      }
+      const Var h = satrrnn_.recur(satrrnn_.attend(frames(points, t, 1), in), context, state);
+      hidden.push_back(ops::reshape(h, {b, 1, c.lstm_hidden}));
+      predicted.push_back(ops::reshape(satrrnn_.predict_joints(h), {b, 1, c.joints}));
+    }
+    next_joints = ops::reshape(ops::concat(predicted, 1), {b * (steps - 1), c.joints});
   }
   const Var h = ops::reshape(ops::concat(hidden, 1), {b * (steps - 1), c.lstm_hidden});
+  if (f == 0) next_joints = satrrnn_.predict_joints(h);
   const Var next_points = satrrnn_.predict_points(h);
-  const Var next_joints = satrrnn_.predict_joints(h);
-  const Var points = ops::reshape(encoded_points, {b, steps, c.points(), 2});
   const Var features = ops::reshape(
       encoded_features, {b, steps, c.image_channels[2], c.feature_size(), c.feature_size()});
   const Var next_image = satrrnn_.decode(next_points, frames(features, 0, steps - 1));

@@ -34,6 +34,10 @@ struct SequenceBatch {
   Tensor input_images, input_joints;
   std::vector<Index> lengths;                  // valid frames of each sequence, >= 2
   std::vector<std::vector<int>> instructions;  // token ids of each sequence's instruction
+  // The share of the model's own prediction in each step's input joints after the first: step t
+  // is fed (1 - f) * input_joints[t] + f * (what step t - 1 predicted), with the gradient through
+  // the prediction. 0 is teacher forcing (the paper, EIPL); 1 is the closed loop of control.
+  float joint_feedback = 0;
 };
 
 struct Losses {
@@ -61,8 +65,8 @@ class JointModel {
   const Rwkv& rwkv() const { return rwkv_; }
   const SharedLatent& shared_latent() const { return shared_; }
 
-  // Teacher-forced: frames 0..T-2 predict frames 1..T-1 (sarnn.md §2), and the
-  // RWKV, steered by the SLV, reconstructs each instruction. slv [B, dim].
+  // Frames 0..T-2 predict frames 1..T-1 (sarnn.md §2), teacher-forced unless the batch asks for
+  // joint feedback, and the RWKV, steered by the SLV, reconstructs each instruction. slv [B, dim].
   Losses losses(const SequenceBatch& batch, const Var& slv) const;
   // The language term alone: mean token cross-entropy of the instructions under slv [B, dim],
   // each token's counted at most at `token_loss_cap` (ops::cross_entropy).

@@ -188,12 +188,17 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << (a.slv_per == "instruction" ? "one per instruction, shared by its sequences"
                                       : "one per sequence")
        << "\n- input noise: images " << a.options.image_noise << ", joints "
-       << a.options.joint_noise << "\n- loss weights: joint " << config.weights.joint
-       << ", image and points " << config.weights.sensory << ", language "
-       << config.weights.language << "\n- batches of similar length, jitter "
-       << a.options.length_jitter << " frames\n- seed " << common.seed << ", threads "
-       << common.threads << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1)
-       << outcome.seconds << std::defaultfloat << std::setprecision(6)
+       << a.options.joint_noise;
+  if (a.options.joint_feedback > 0) {
+    card << "\n- joint feedback " << a.options.joint_feedback
+         << ": that share of each step's input joints is the step before's prediction";
+  }
+  card << "\n- loss weights: joint " << config.weights.joint << ", image and points "
+       << config.weights.sensory << ", language " << config.weights.language
+       << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
+       << common.seed << ", threads " << common.threads
+       << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
+       << std::defaultfloat << std::setprecision(6)
        << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
        << a.er.learning_rate << ", from "
        << (a.er_starts == "tasks" ? "zero and each task's mean training SLV, the lowest loss kept"
@@ -513,6 +518,11 @@ int main(int argc, char** argv) {
       ->add_option("--joint-noise", train.joint_noise,
                    "Std of the noise on normalised input joints")
       ->check(CLI::NonNegativeNumber);
+  joint
+      ->add_option("--joint-feedback", train.joint_feedback,
+                   "The share of the model's own prediction in each step's input joints (0: "
+                   "teacher forcing, as the paper; 1: the closed loop of control)")
+      ->check(CLI::Range(0.0, 1.0));
   joint
       ->add_option("--length-jitter", train.length_jitter,
                    "Batches group sequences of similar length, up to this many frames apart")

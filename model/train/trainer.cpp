@@ -117,6 +117,7 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
   batch.input_joints = batch.joints;
   add_noise(batch.input_images, options_.image_noise, rng_);
   add_noise(batch.input_joints, options_.joint_noise, rng_);
+  batch.joint_feedback = options_.joint_feedback;
   *slv_rows = ops::embedding(slvs_.var(), rows);
   return batch;
 }

@@ -1,7 +1,7 @@
 // The joint model: Table I's shapes and sizes, the training losses, the
-// agreement of the training path with the control step, which parameters
-// receive gradients, and the transformer's attention weights reported for
-// analysis.
+// agreement of the training path with the control step (teacher-forced and
+// fed its own predictions), which parameters receive gradients, and the
+// transformer's attention weights reported for analysis.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -112,18 +112,14 @@ TEST(JointModel, TrainingLossesAreFiniteAndReachEveryTrainableWeightButTheFrozen
   }
 }
 
-TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
-  const JointConfig c = small_joint_config();
-  Rng rng(3);
-  JointModel model(c, rng);
-  SequenceBatch batch = random_batch(c, 2, 4, rng);
-  batch.lengths = {4, 4};
-  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
-  const Losses l = model.losses(batch, Var(slv_values));
-  // The same joint loss from the control step, frame by frame.
+// The joint loss of running `batch` (every sequence 4 frames) through the control step frame by
+// frame, each step's input joints mixed with the step before's output as `feedback` asks.
+double control_joint_loss(const JointModel& model, const SequenceBatch& batch,
+                          const Tensor& slv_values, float feedback) {
   auto state = model.satrrnn().initial_state(2);
   const Index s = 64, frame = 3 * s * s;
   double squared = 0;
+  Tensor previous;
   for (Index t = 0; t < 3; ++t) {
     Tensor img({2, 3, s, s}), mb({2, 3, s, s}), mc({2, 3, s, s}), j({2, 8});
     for (Index b = 0; b < 2; ++b) {
@@ -132,14 +128,83 @@ TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
       mc.data.segment(b * frame, frame) = batch.masks_c.data.segment((b * 4 + t) * frame, frame);
       j.data.segment(b * 8, 8) = batch.joints.data.segment((b * 4 + t) * 8, 8);
     }
+    if (t > 0) j.data = (1 - feedback) * j.data + feedback * previous.data;
     const StepOutput out =
         model.step(Var(img), Var(mb), Var(mc), Var(j), Var(slv_values), state, false);
     for (Index b = 0; b < 2; ++b) {
       const Eigen::ArrayXf target = batch.joints.data.segment((b * 4 + t + 1) * 8, 8);
       squared += (out.joints.value().data.segment(b * 8, 8) - target).square().cast<double>().sum();
     }
+    previous = out.joints.value();
   }
-  EXPECT_NEAR(l.joint.value().data[0], squared / (2 * 3 * 8), 1e-6);
+  return squared / (2 * 3 * 8);
+}
+
+TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
+  const JointConfig c = small_joint_config();
+  Rng rng(3);
+  JointModel model(c, rng);
+  SequenceBatch batch = random_batch(c, 2, 4, rng);
+  batch.lengths = {4, 4};
+  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
+  const Losses l = model.losses(batch, Var(slv_values));
+  EXPECT_NEAR(l.joint.value().data[0], control_joint_loss(model, batch, slv_values, 0), 1e-6);
+}
+
+TEST(JointModel, JointFeedbackFeedsEachStepThePredictionOfTheStepBefore) {
+  const JointConfig c = small_joint_config();
+  Rng rng(3);
+  JointModel model(c, rng);
+  SequenceBatch batch = random_batch(c, 2, 4, rng);
+  batch.lengths = {4, 4};
+  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
+  const double teacher_forced = model.losses(batch, Var(slv_values)).joint.value().data[0];
+  double closed = 0;
+  for (float f : {0.3f, 1.0f}) {
+    batch.joint_feedback = f;
+    closed = model.losses(batch, Var(slv_values)).joint.value().data[0];
+    EXPECT_NEAR(closed, control_joint_loss(model, batch, slv_values, f), 1e-6) << f;
+    EXPECT_GT(std::abs(closed - teacher_forced), 1e-6) << f;
+  }
+  // Fully closed, the input joints after the first frame are never read.
+  batch.input_joints = batch.joints;
+  batch.input_joints.data.segment(8, 16).setConstant(0.5f);  // sequence 0, frames 1 and 2
+  EXPECT_EQ(model.losses(batch, Var(slv_values)).joint.value().data[0], closed);
+  batch.joint_feedback = 1.5f;
+  EXPECT_THROW(model.losses(batch, Var(slv_values)), std::invalid_argument);
+}
+
+TEST(JointModel, JointFeedbackGradientMatchesFiniteDifferences) {
+  const JointConfig c = small_joint_config();
+  Rng rng(5);
+  JointModel model(c, rng);
+  SequenceBatch batch = random_batch(c, 2, 4, rng);
+  batch.joint_feedback = 1;
+  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
+  Var slv(slv_values, true);
+  Tape tape;
+  Var loss;
+  {
+    Recording on(tape);
+    loss = model.losses(batch, slv).joint;
+  }
+  tape.backward(loss);
+  // The SLV reaches the loss also through the predictions fed to the next steps: a backward pass
+  // that stopped at the fed joints is 4.6 % off the central differences here, this one 0.05 %.
+  // (Smaller steps meet the kinks of the leaky ReLUs less often; 1e-3 is stable from 3e-3 to 3e-4.)
+  const float eps = 1e-3f;
+  double error = 0, norm = 0;
+  for (Index i = 0; i < slv_values.numel(); ++i) {
+    Tensor up = slv_values, down = slv_values;
+    up.data[i] += eps;
+    down.data[i] -= eps;
+    const double quotient = (model.losses(batch, Var(up)).joint.value().data[0] -
+                             model.losses(batch, Var(down)).joint.value().data[0]) /
+                            (2.0 * eps);
+    error += std::pow(slv.grad().data[i] - quotient, 2);
+    norm += quotient * quotient;
+  }
+  EXPECT_LT(std::sqrt(error / norm), 0.01);
 }
 
 TEST(JointModel, PaddedFramesDoNotChangeTheLosses) {

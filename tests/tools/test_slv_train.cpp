@@ -25,6 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using testing::HasSubstr;
+using testing::Not;
 
 std::string read(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -252,6 +253,18 @@ TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle)
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
               HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
 }
+TEST_F(SlvTrain, JointFeedbackChangesTheTrainingAndIsOnTheCard) {
+  prepare();
+  ASSERT_EQ(run(joint("forced", 1)), 0) << err_;
+  ASSERT_EQ(run(joint("closed", 1, "--joint-feedback 1")), 0) << err_;
+  const double forced = log_lines(dir_ / "forced/log.jsonl")[0]["joint"].get<double>();
+  const double closed = log_lines(dir_ / "closed/log.jsonl")[0]["joint"].get<double>();
+  EXPECT_NE(forced, closed);
+  EXPECT_THAT(read(dir_ / "closed/bundle/card.md"), HasSubstr("\n- joint feedback 1: "));
+  EXPECT_THAT(read(dir_ / "forced/bundle/card.md"), Not(HasSubstr("joint feedback")));
+  EXPECT_EQ(run(joint("bad", 0, "--joint-feedback 1.5")), 1);
+}
+
 TEST_F(SlvTrain, SequencesOfOneInstructionShareAnSlvWithSlvPerInstruction) {
   prepare();
   std::vector<DatasetSequence> data = read_dataset((dir_ / "data").string());
