@@ -140,31 +140,20 @@ double control_joint_loss(const JointModel& model, const SequenceBatch& batch,
   return squared / (2 * 3 * 8);
 }
 
-TEST(JointModel, TrainingPredictionsEqualStepByStepControl) {
+TEST(JointModel, TrainingPredictionsEqualStepByStepControlFedAsTheFeedbackSays) {
   const JointConfig c = small_joint_config();
   Rng rng(3);
   JointModel model(c, rng);
   SequenceBatch batch = random_batch(c, 2, 4, rng);
   batch.lengths = {4, 4};
   const Tensor slv_values = normal({2, 5}, 0.5f, rng);
-  const Losses l = model.losses(batch, Var(slv_values));
-  EXPECT_NEAR(l.joint.value().data[0], control_joint_loss(model, batch, slv_values, 0), 1e-6);
-}
-
-TEST(JointModel, JointFeedbackFeedsEachStepThePredictionOfTheStepBefore) {
-  const JointConfig c = small_joint_config();
-  Rng rng(3);
-  JointModel model(c, rng);
-  SequenceBatch batch = random_batch(c, 2, 4, rng);
-  batch.lengths = {4, 4};
-  const Tensor slv_values = normal({2, 5}, 0.5f, rng);
-  const double teacher_forced = model.losses(batch, Var(slv_values)).joint.value().data[0];
-  double closed = 0;
-  for (float f : {0.3f, 1.0f}) {
+  double teacher_forced = 0, closed = 0;
+  for (float f : {0.0f, 0.3f, 1.0f}) {
     batch.joint_feedback = f;
     closed = model.losses(batch, Var(slv_values)).joint.value().data[0];
     EXPECT_NEAR(closed, control_joint_loss(model, batch, slv_values, f), 1e-6) << f;
-    EXPECT_GT(std::abs(closed - teacher_forced), 1e-6) << f;
+    if (f == 0) teacher_forced = closed;
+    if (f > 0) EXPECT_GT(std::abs(closed - teacher_forced), 1e-6) << f;
   }
   // Fully closed, the input joints after the first frame are never read.
   batch.input_joints = batch.joints;
