@@ -3,7 +3,8 @@
 // episode runs on its sequence's SLV), `slv-sim trace` writes a well-formed trace.json (every
 // step with the LSTM's top layer and the attention of every layer and head) and the frames of
 // both cameras, and scripts/report.py turns the traces, a small evaluation folder and the
-// training SLVs into the report's PNGs and GIFs.
+// training SLVs into the report's PNGs and GIFs; scripts/probe.py reads the cube's position from
+// what the traces hold where it is there, and not where it is not.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "exit_status.h"
 #include "local_policy.h"
@@ -302,6 +304,88 @@ TEST_F(Traces, TheReportNamesAMissingOrMalformedInput) {
   EXPECT_NE(read(dir_ / "n.log").find("training_slvs.json"), std::string::npos)
       << read(dir_ / "n.log");
   EXPECT_EQ(read(dir_ / "n.log").find("Traceback"), std::string::npos) << read(dir_ / "n.log");
+}
+
+// ---- scripts/probe.py ---------------------------------------------------------------------
+
+// Copies of the Lift trace with the red cube at 40 depths and sides: the LSTM state after step 0
+// is a linear function of the position (and otherwise constant), the state after step 2 and the
+// moves are noise.
+void write_probe_traces(const fs::path& traces, const fs::path& out) {
+  const json lift = json::parse(read(traces / "lift-0" / "trace.json"));
+  uint64_t seed = 12345;
+  const auto noise = [&] {  // deterministic, in [-1, 1)
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    return double(seed >> 11) / double(1ULL << 52) - 1.0;
+  };
+  for (int i = 0; i < 40; ++i) {
+    json t = lift;
+    const double x = 0.40 + 0.005 * i, y = 0.15 * noise();
+    t["episode"]["cube"] = "red";
+    t["episode"]["layout"]["red"] = {x, y, 0.02};
+    for (int k : {0, 2}) {
+      json& step = t["steps"][size_t(k)];
+      std::vector<double> h(step["lstm_top_h"].size(), 0.5);
+      if (k == 0) h[0] = 3 * x, h[1] = -2 * y;
+      if (k == 2)
+        for (double& v : h) v = noise();
+      step["lstm_top_h"] = h;
+      std::vector<double> targets = step["joints"];
+      for (int j = 0; j < kArmJoints; ++j) targets[size_t(j)] += 0.1 * noise();
+      step["joint_targets"] = targets;
+    }
+    const fs::path dir = out / ("lift-" + std::to_string(100 + i));
+    fs::create_directories(dir);
+    std::ofstream(dir / "trace.json") << t.dump();
+  }
+}
+
+std::string probe_command(const fs::path& traces) {
+  return python() + " " + SLV_SOURCE_DIR + "/scripts/probe.py --trace " + traces.string();
+}
+
+TEST_F(Traces, TheProbeReadsThePositionFromWhereItIsAndNotFromWhereItIsNot) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log")) << "python3-numpy is not installed for " << python();
+  write_probe_traces(dir_ / "traces", dir_ / "probe");
+  const fs::path rows = dir_ / "probe.json";
+  ASSERT_EQ(run(probe_command(dir_ / "probe") + " --steps 2,0 --json " + rows.string(),
+                dir_ / "probe.log"),
+            0)
+      << read(dir_ / "probe.log");
+  EXPECT_NE(read(dir_ / "probe.log").find("| LSTM top state after step 0 | "), std::string::npos)
+      << read(dir_ / "probe.log");
+  const json found = json::parse(read(rows));
+  EXPECT_EQ(found["fitted_on"], 30);
+  EXPECT_EQ(found["scored_on"], 10);
+  std::map<std::string, json> by_name;
+  for (const json& r : found["rows"]) by_name[r["read_from"]] = r;
+  ASSERT_EQ(by_name.size(), 5u) << found.dump(1);  // the points, a state and a move per step
+  const json& held = by_name["LSTM top state after step 0"];
+  EXPECT_GT(held["r2_depth_x"].get<double>(), 0.99);
+  EXPECT_GT(held["r2_side_y"].get<double>(), 0.99);
+  for (const char* name :
+       {"LSTM top state after step 2", "move commanded at step 0", "move commanded at step 2"}) {
+    EXPECT_LT(by_name[name]["r2_depth_x"].get<double>(), 0.5) << name;
+    EXPECT_LT(by_name[name]["r2_side_y"].get<double>(), 0.5) << name;
+  }
+  EXPECT_EQ(by_name["move commanded at step 0"]["dimensions"], kArmJoints);
+}
+
+TEST_F(Traces, TheProbeNamesStepsTheTracesDoNotHaveAndTooFewTraces) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log")) << "python3-numpy is not installed for " << python();
+  EXPECT_NE(run(probe_command(dir_ / "traces") + " --steps 0", dir_ / "few.log"), 0);
+  EXPECT_NE(read(dir_ / "few.log").find("too few to fit or to score"), std::string::npos)
+      << read(dir_ / "few.log");
+  EXPECT_NE(run(probe_command(dir_ / "traces") + " --steps 0," + std::to_string(kSteps),
+                dir_ / "late.log"),
+            0);
+  EXPECT_NE(read(dir_ / "late.log").find("fewer than step " + std::to_string(kSteps) + " needs"),
+            std::string::npos)
+      << read(dir_ / "late.log");
+  EXPECT_NE(run(probe_command(dir_ / "traces") + " --steps 0,x", dir_ / "bad.log"), 0);
+  EXPECT_NE(read(dir_ / "bad.log").find("not a comma-separated list"), std::string::npos);
+  for (const char* log : {"few.log", "late.log", "bad.log"})
+    EXPECT_EQ(read(dir_ / log).find("Traceback"), std::string::npos) << read(dir_ / log);
 }
 
 }  // namespace
