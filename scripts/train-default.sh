@@ -88,6 +88,8 @@ joint_joint_noise=0.02
 # The share of the model's own previous prediction in each step's input joints: 0 is the paper's
 # teacher forcing, under which the motion can follow the recorded path once the arm moves.
 joint_joint_feedback=0
+# With feedback, every this-many-th step is fed the recorded joints again (0: never).
+joint_joint_feedback_reset=0
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
@@ -173,7 +175,8 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --lr-milestone $joint_lr_milestone --slv-lr-scale $joint_slv_lr_scale \
   --language-weight $joint_language_weight \
   --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
-  --joint-feedback $joint_joint_feedback --slv-per $joint_slv_per \
+  --joint-feedback $joint_joint_feedback --joint-feedback-reset $joint_joint_feedback_reset \
+  --slv-per $joint_slv_per \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")

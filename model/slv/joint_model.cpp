@@ -55,6 +55,8 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   }
   if (!(batch.joint_feedback >= 0 && batch.joint_feedback <= 1))
     throw std::invalid_argument("the joint feedback must lie in [0, 1]");
+  if (batch.joint_feedback_reset < 0)
+    throw std::invalid_argument("the joint feedback's reset must not be negative");
   const Shape frame{b * steps, 3, size, size};
   const Var images(batch.images), joints(batch.joints);
   const Tensor& input_images = batch.input_images.numel() ? batch.input_images : batch.images;
@@ -82,9 +84,10 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   } else {
     // Feedback: a step's input waits for the prediction of the step before.
     std::vector<Var> predicted;  // [B, 1, joints] per step
+    const Index reset = batch.joint_feedback_reset;
     for (Index t = 0; t + 1 < steps; ++t) {
       Var in = frames(fed_joints, t, 1);
-      if (t > 0) {
+      if (t > 0 && (reset == 0 || t % reset != 0)) {
         in = ops::add(ops::scale(in, 1 - f),
                       ops::scale(ops::reshape(predicted.back(), {b, c.joints}), f));
       }

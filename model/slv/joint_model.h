@@ -38,6 +38,9 @@ struct SequenceBatch {
   // is fed (1 - f) * input_joints[t] + f * (what step t - 1 predicted), with the gradient through
   // the prediction. 0 is teacher forcing (the paper, EIPL); 1 is the closed loop of control.
   float joint_feedback = 0;
+  // With feedback, every step t that is a multiple of this is fed input_joints[t] alone again, so
+  // the loop runs closed over windows of this many steps from the recorded joints (0: never).
+  int joint_feedback_reset = 0;
 };
 
 struct Losses {

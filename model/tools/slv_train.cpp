@@ -192,6 +192,9 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
   if (a.options.joint_feedback > 0) {
     card << "\n- joint feedback " << a.options.joint_feedback
          << ": that share of each step's input joints is the step before's prediction";
+    if (a.options.joint_feedback_reset > 0)
+      card << ", and every " << a.options.joint_feedback_reset
+           << " steps the recorded joints alone";
   }
   card << "\n- loss weights: joint " << config.weights.joint << ", image and points "
        << config.weights.sensory << ", language " << config.weights.language
@@ -309,6 +312,8 @@ Normalisation dataset_normalisation(const JointArgs& a, const nlohmann::json& st
 }
 
 void run_joint(const JointArgs& a, const Common& common) {
+  if (a.options.joint_feedback_reset > 0 && a.options.joint_feedback == 0)
+    throw std::invalid_argument("--joint-feedback-reset needs --joint-feedback above 0");
   const std::vector<DatasetSequence> data = read_dataset(a.data);
   const nlohmann::json stamp = prepared_stamp(a.data);
   const Normalisation normalisation = dataset_normalisation(a, stamp);
@@ -523,6 +528,11 @@ int main(int argc, char** argv) {
                    "The share of the model's own prediction in each step's input joints (0: "
                    "teacher forcing, as the paper; 1: the closed loop of control)")
       ->check(CLI::Range(0.0, 1.0));
+  joint
+      ->add_option("--joint-feedback-reset", train.joint_feedback_reset,
+                   "With --joint-feedback, every this-many-th step is fed the recorded joints "
+                   "again: the loop runs closed over windows of this many steps (0: never)")
+      ->check(CLI::NonNegativeNumber);
   joint
       ->add_option("--length-jitter", train.length_jitter,
                    "Batches group sequences of similar length, up to this many frames apart")

@@ -118,6 +118,7 @@ SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_r
   add_noise(batch.input_images, options_.image_noise, rng_);
   add_noise(batch.input_joints, options_.joint_noise, rng_);
   batch.joint_feedback = options_.joint_feedback;
+  batch.joint_feedback_reset = options_.joint_feedback_reset;
   *slv_rows = ops::embedding(slvs_.var(), rows);
   return batch;
 }

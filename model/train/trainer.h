@@ -41,6 +41,7 @@ struct TrainOptions {
   float image_noise = 0.02f;  // std of the noise on input images (EIPL's value)
   float joint_noise = 0.02f;  // std of the noise on normalised input joints
   float joint_feedback = 0;   // SequenceBatch::joint_feedback of every batch (0: teacher forcing)
+  int joint_feedback_reset = 0;  // SequenceBatch::joint_feedback_reset of every batch (0: never)
   // Batches group sequences of about the same length (frames): ordered by length plus uniform
   // noise of up to this many frames either way. 0 makes the same batches every epoch; a value
   // far above the spread of lengths makes random batches.

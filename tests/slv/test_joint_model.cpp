@@ -113,9 +113,10 @@ TEST(JointModel, TrainingLossesAreFiniteAndReachEveryTrainableWeightButTheFrozen
 }
 
 // The joint loss of running `batch` (every sequence 4 frames) through the control step frame by
-// frame, each step's input joints mixed with the step before's output as `feedback` asks.
+// frame, each step's input joints mixed with the step before's output as `feedback` asks, except
+// at the multiples of `reset` (if not 0).
 double control_joint_loss(const JointModel& model, const SequenceBatch& batch,
-                          const Tensor& slv_values, float feedback) {
+                          const Tensor& slv_values, float feedback, int reset = 0) {
   auto state = model.satrrnn().initial_state(2);
   const Index s = 64, frame = 3 * s * s;
   double squared = 0;
@@ -128,7 +129,8 @@ double control_joint_loss(const JointModel& model, const SequenceBatch& batch,
       mc.data.segment(b * frame, frame) = batch.masks_c.data.segment((b * 4 + t) * frame, frame);
       j.data.segment(b * 8, 8) = batch.joints.data.segment((b * 4 + t) * 8, 8);
     }
-    if (t > 0) j.data = (1 - feedback) * j.data + feedback * previous.data;
+    if (t > 0 && (reset == 0 || t % reset != 0))
+      j.data = (1 - feedback) * j.data + feedback * previous.data;
     const StepOutput out =
         model.step(Var(img), Var(mb), Var(mc), Var(j), Var(slv_values), state, false);
     for (Index b = 0; b < 2; ++b) {
@@ -140,7 +142,7 @@ double control_joint_loss(const JointModel& model, const SequenceBatch& batch,
   return squared / (2 * 3 * 8);
 }
 
-TEST(JointModel, TrainingPredictionsEqualStepByStepControlFedAsTheFeedbackSays) {
+TEST(JointModel, TrainingPredictionsEqualStepByStepControlFedAsTheFeedbackAndItsResetSay) {
   const JointConfig c = small_joint_config();
   Rng rng(3);
   JointModel model(c, rng);
@@ -159,6 +161,22 @@ TEST(JointModel, TrainingPredictionsEqualStepByStepControlFedAsTheFeedbackSays) 
   batch.input_joints = batch.joints;
   batch.input_joints.data.segment(8, 16).setConstant(0.5f);  // sequence 0, frames 1 and 2
   EXPECT_EQ(model.losses(batch, Var(slv_values)).joint.value().data[0], closed);
+  // With a reset every 2 steps, frame 2 is fed as recorded and frame 1 the prediction.
+  batch.input_joints = batch.joints;
+  batch.joint_feedback_reset = 2;
+  const double reset = model.losses(batch, Var(slv_values)).joint.value().data[0];
+  EXPECT_NEAR(reset, control_joint_loss(model, batch, slv_values, 1, 2), 1e-6);
+  EXPECT_GT(std::abs(reset - closed), 1e-6);
+  batch.input_joints.data.segment(8, 8).setConstant(0.5f);  // sequence 0, frame 1: not read
+  EXPECT_EQ(model.losses(batch, Var(slv_values)).joint.value().data[0], reset);
+  batch.input_joints.data.segment(16, 8).setConstant(0.5f);  // frame 2: read
+  EXPECT_NE(model.losses(batch, Var(slv_values)).joint.value().data[0], reset);
+  batch.input_joints = batch.joints;
+  batch.joint_feedback_reset = 1;  // every step as recorded: teacher forcing, step by step
+  EXPECT_NEAR(model.losses(batch, Var(slv_values)).joint.value().data[0], teacher_forced, 1e-6);
+  batch.joint_feedback_reset = -1;
+  EXPECT_THROW(model.losses(batch, Var(slv_values)), std::invalid_argument);
+  batch.joint_feedback_reset = 0;
   batch.joint_feedback = 1.5f;
   EXPECT_THROW(model.losses(batch, Var(slv_values)), std::invalid_argument);
 }

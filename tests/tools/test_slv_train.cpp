@@ -263,6 +263,12 @@ TEST_F(SlvTrain, JointFeedbackChangesTheTrainingAndIsOnTheCard) {
   EXPECT_THAT(read(dir_ / "closed/bundle/card.md"), HasSubstr("\n- joint feedback 1: "));
   EXPECT_THAT(read(dir_ / "forced/bundle/card.md"), Not(HasSubstr("joint feedback")));
   EXPECT_EQ(run(joint("bad", 0, "--joint-feedback 1.5")), 1);
+  ASSERT_EQ(run(joint("windows", 1, "--joint-feedback 1 --joint-feedback-reset 2")), 0) << err_;
+  EXPECT_NE(log_lines(dir_ / "windows/log.jsonl")[0]["joint"].get<double>(), closed);
+  EXPECT_THAT(read(dir_ / "windows/bundle/card.md"),
+              HasSubstr("prediction, and every 2 steps the recorded joints alone\n"));
+  EXPECT_EQ(run(joint("alone", 0, "--joint-feedback-reset 2")), 1);
+  EXPECT_THAT(err_, HasSubstr("--joint-feedback-reset needs --joint-feedback above 0"));
 }
 
 TEST_F(SlvTrain, SequencesOfOneInstructionShareAnSlvWithSlvPerInstruction) {
