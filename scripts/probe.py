@@ -17,9 +17,9 @@ others, and the held-out R^2 is printed as a Markdown table:
 
 R^2 near 1 means the position can be read linearly from it, near 0 or below that it cannot. The
 penalty is light, so fit on more episodes than the LSTM is wide (200 traces of a 100-wide LSTM
-fit on 150). Why
-it helps: a model whose LSTM holds the depth but whose move does not has lost it on the way to the
-joint head (docs/training.md). Needs what report.py needs, whose trace reader it uses.
+fit on 150). Why it helps: a model whose LSTM holds the depth but whose move does not has lost it
+on the way to the joint head (docs/training.md). Needs what report.py needs, whose trace reader it
+uses.
 """
 import argparse
 import json
@@ -47,16 +47,17 @@ def ridge_r2(features, target, fit_count, penalty=1e-3):
     return 1.0 - (residual**2).sum() / max(spread_of_target, 1e-30)
 
 
-def cube_position(trace, path):
+def cube_position(trace):
     episode = trace["episode"]
     try:
         return [float(v) for v in episode["layout"][episode["cube"]][:2]]
     except (KeyError, TypeError, ValueError, IndexError):
-        raise InputError(f"{path}: the episode has no layout position for its named cube")
+        raise InputError(f"{trace['dir'] / 'trace.json'}: the episode has no layout position for "
+                         "its named cube")
 
 
 def readouts(traces, steps):
-    """(what is read, dimensions, [rows]) for the encoded points and each step's state and move."""
+    """(what is read, [episodes, dimensions]) for the first points and each step's state, move."""
     for t in traces:
         require(len(t["steps"]) > max(steps), t["dir"] / "trace.json",
                 f"the trace has {len(t['steps'])} steps, fewer than step {max(steps)} needs")
@@ -73,19 +74,19 @@ def readouts(traces, steps):
             moves.append(np.asarray(s["joint_targets"][:ARM_JOINTS], dtype=float) -
                          np.asarray(s["joints"][:ARM_JOINTS], dtype=float))
         found.append((f"move commanded at step {k}", moves))
-    return [(name, len(rows[0]), np.stack(rows)) for name, rows in found]
+    return [(name, np.stack(rows)) for name, rows in found]
 
 
 def probe(traces, steps, fit_share):
-    positions = np.array([cube_position(t, t["dir"] / "trace.json") for t in traces])
+    positions = np.array([cube_position(t) for t in traces])
     found = readouts(traces, steps)
     fit_count = int(len(traces) * fit_share)
     require(fit_count >= 2 and len(traces) - fit_count >= 2, traces[0]["dir"].parent,
             f"{len(traces)} traces leave too few to fit or to score (at least 2 each)")
-    return [{"read_from": name, "dimensions": dims,
+    return [{"read_from": name, "dimensions": rows.shape[1],
              "r2_depth_x": ridge_r2(rows, positions[:, 0], fit_count),
              "r2_side_y": ridge_r2(rows, positions[:, 1], fit_count)}
-            for name, dims, rows in found], fit_count
+            for name, rows in found], fit_count
 
 
 def main(argv=None):
