@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from report import InputError, load_traces, require
+from report import InputError, load_traces, require, step_list
 
 ARM_JOINTS = 7
 
@@ -92,23 +92,17 @@ def probe(traces, steps, fit_share):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--trace", required=True, help="slv-sim trace output folder")
-    parser.add_argument("--steps", default="0,8",
+    parser.add_argument("--steps", type=step_list, default="0,8",
                         help="comma-separated control steps (default 0,8)")
     parser.add_argument("--fit-share", type=float, default=0.75,
                         help="share of the episodes the regression is fitted on (default 0.75)")
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args(argv)
-    try:
-        steps = sorted({int(s) for s in args.steps.split(",")})
-    except ValueError:
-        parser.error(f"--steps: not a comma-separated list of steps: {args.steps}")
-    if steps[0] < 0:
-        parser.error("--steps must not be negative")
     if not 0 < args.fit_share < 1:
         parser.error("--fit-share must be between 0 and 1")
     try:
         traces = load_traces(args.trace)
-        rows, fit_count = probe(traces, steps, args.fit_share)
+        rows, fit_count = probe(traces, args.steps, args.fit_share)
     except InputError as e:
         sys.exit(f"probe.py: {e}")
     print(f"Held-out R^2 of the named cube's position: fitted on {fit_count} episodes, "

@@ -59,6 +59,17 @@ def require(condition, path, message):
         raise InputError(f"{path}: {message}")
 
 
+def step_list(text):
+    """The argparse type of --steps: sorted distinct control steps from "0,8"."""
+    try:
+        steps = sorted({int(s) for s in text.split(",")})
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of steps: {text}")
+    if steps[0] < 0:
+        raise argparse.ArgumentTypeError(f"steps must not be negative: {text}")
+    return steps
+
+
 def folder(path, what):
     p = Path(path)
     require(p.is_dir(), p, f"the {what} folder does not exist")

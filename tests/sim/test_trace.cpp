@@ -4,7 +4,8 @@
 // step with the LSTM's top layer and the attention of every layer and head) and the frames of
 // both cameras, and scripts/report.py turns the traces, a small evaluation folder and the
 // training SLVs into the report's PNGs and GIFs; scripts/probe.py reads the cube's position from
-// what the traces hold where it is there, and not where it is not.
+// what the traces hold where it is there, and not where it is not; scripts/drift.py measures a
+// replay's distance from its demonstration in the model's units.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -385,6 +386,77 @@ TEST_F(Traces, TheProbeNamesStepsTheTracesDoNotHaveAndTooFewTraces) {
   EXPECT_NE(run(probe_command(dir_ / "traces") + " --steps 0,x", dir_ / "bad.log"), 0);
   EXPECT_NE(read(dir_ / "bad.log").find("not a comma-separated list"), std::string::npos);
   for (const char* log : {"few.log", "late.log", "bad.log"})
+    EXPECT_EQ(read(dir_ / log).find("Traceback"), std::string::npos) << read(dir_ / log);
+}
+
+// ---- scripts/drift.py ---------------------------------------------------------------------
+
+// A sequence file of slv-sim collect holding only `joints` ([rows][8] float32, a safetensors file).
+void write_demonstration(const fs::path& path, const std::vector<std::vector<float>>& joints) {
+  std::vector<float> flat;
+  for (const auto& row : joints) flat.insert(flat.end(), row.begin(), row.end());
+  const std::string header = json{{"joints",
+                                   {{"dtype", "F32"},
+                                    {"shape", {joints.size(), joints[0].size()}},
+                                    {"data_offsets", {0, flat.size() * sizeof(float)}}}}}
+                                 .dump();
+  const uint64_t size = header.size();  // little-endian on every machine this builds for
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(&size), sizeof size).write(header.data(), long(size));
+  out.write(reinterpret_cast<const char*>(flat.data()), long(flat.size() * sizeof(float)));
+}
+
+std::string drift_command(const fs::path& dir, const fs::path& demonstrations) {
+  return python() + " " + SLV_SOURCE_DIR + "/scripts/drift.py --trace " +
+         (dir / "traces").string() + " --model " + (dir / "bundle").string() +
+         " --demonstrations " + demonstrations.string();
+}
+
+// The Lift trace's own measured joints as its demonstration, with the model's first target as
+// the posture of step 1 and joint 3 moved by 0.2 rad at step 5: the drift is 0 at step 2, 0 for
+// the first target and the normalised 0.2 rad at step 5; the Stack trace has no sequence file.
+TEST_F(Traces, DriftIsTheDistanceFromTheDemonstrationInTheModelsUnits) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log")) << "python3-numpy is not installed for " << python();
+  const json t = json::parse(read(dir_ / "traces" / "lift-0" / "trace.json"));
+  std::vector<std::vector<float>> joints;
+  for (const json& s : t["steps"]) joints.push_back(s["joints"].get<std::vector<float>>());
+  joints[1] = t["steps"][0]["joint_targets"].get<std::vector<float>>();
+  joints[5][3] += 0.2f;
+  fs::create_directories(dir_ / "demos");
+  write_demonstration(dir_ / "demos" / "lift-0.safetensors", joints);
+  const fs::path rows = dir_ / "drift.json";
+  ASSERT_EQ(run(drift_command(dir_, dir_ / "demos") + " --steps 2,5,30 --json " + rows.string(),
+                dir_ / "drift.log"),
+            0)
+      << read(dir_ / "drift.log");
+  EXPECT_NE(read(dir_ / "drift.log").find("| lift-0 |"), std::string::npos)
+      << read(dir_ / "drift.log");
+  const json found = json::parse(read(rows))["rows"];
+  ASSERT_EQ(found.size(), 1u) << found.dump(1);  // stack-0 replays no sequence
+  const json n = json::parse(read(dir_ / "bundle" / "config.json"))["normalisation"];
+  const double unit = (n["high"].get<double>() - n["low"].get<double>()) /
+                      (n["joint_max"][3].get<double>() - n["joint_min"][3].get<double>());
+  EXPECT_NEAR(found[0]["first_target"].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(found[0]["steps"]["2"].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(found[0]["steps"]["5"].get<double>(), 0.2 * unit, 1e-5);
+  EXPECT_FALSE(found[0]["steps"].contains("30"));  // past the trace's end
+}
+
+TEST_F(Traces, DriftNamesAFolderWithoutTheTracedSequencesAndABrokenSequenceFile) {
+  ASSERT_TRUE(has_plotting(dir_ / "py.log")) << "python3-numpy is not installed for " << python();
+  fs::create_directories(dir_ / "no_demos");
+  EXPECT_NE(run(drift_command(dir_, dir_ / "no_demos"), dir_ / "none.log"), 0);
+  EXPECT_NE(read(dir_ / "none.log").find("no traced episode's id names"), std::string::npos)
+      << read(dir_ / "none.log");
+  fs::create_directories(dir_ / "cut_demos");
+  write_demonstration(dir_ / "cut_demos" / "lift-0.safetensors",
+                      std::vector<std::vector<float>>(kSteps, std::vector<float>(8, 0.f)));
+  fs::resize_file(dir_ / "cut_demos" / "lift-0.safetensors",
+                  fs::file_size(dir_ / "cut_demos" / "lift-0.safetensors") - 4);
+  EXPECT_NE(run(drift_command(dir_, dir_ / "cut_demos"), dir_ / "cut.log"), 0);
+  EXPECT_NE(read(dir_ / "cut.log").find("the file ends inside the joints"), std::string::npos)
+      << read(dir_ / "cut.log");
+  for (const char* log : {"none.log", "cut.log"})
     EXPECT_EQ(read(dir_ / log).find("Traceback"), std::string::npos) << read(dir_ / log);
 }
 
