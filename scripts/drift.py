@@ -91,8 +91,11 @@ def drift(traces, demonstrations, normalise, steps):
             raise InputError(f"{trace_path}: malformed joints ({type(e).__name__}: {e})")
         require(len(demo) > 1, path, "a sequence needs at least two postures")
         episode = t["episode"]
-        cube = episode.get("layout", {}).get(episode.get("cube"), [None, None])
-        rows.append({"id": t["id"], "cube_xy": cube[:2],
+        try:
+            cube = [float(v) for v in episode["layout"][episode["cube"]][:2]]
+        except (KeyError, TypeError, ValueError):
+            cube = []  # only shown, so a trace without it still counts
+        rows.append({"id": t["id"], "cube_xy": cube,
                      "first_target": float(np.linalg.norm(first - demo[1])),
                      "steps": {str(k): float(np.linalg.norm(run[k] - demo[k]))
                                for k in steps if k < len(run) and k < len(demo)}})
@@ -119,7 +122,7 @@ def main(argv=None):
     header = ["episode", "cube (x, y)", "first target"] + [f"step {k}" for k in args.steps]
     print("| " + " | ".join(header) + " |\n|" + " --- |" * len(header))
     for r in rows:
-        xy = ", ".join(f"{v:.2f}" for v in r["cube_xy"] if isinstance(v, (int, float)))
+        xy = ", ".join(f"{v:.2f}" for v in r["cube_xy"])
         cells = [f"{r['steps'][str(k)]:.3f}" if str(k) in r["steps"] else "-"
                  for k in args.steps]
         print(f"| {r['id']} | ({xy}) | {r['first_target']:.3f} | " + " | ".join(cells) + " |")
