@@ -17,14 +17,19 @@ struct ConvCase {
 };
 const ConvCase kConvCases[] = {
     {2, 1, 1, 4, 5, 1},  // 1x1 kernel
-    {2, 1, 3, 5, 4, 2}, {2, 3, 2, 5, 7, 3}, {3, 2, 4, 6, 5, 3}, {2, 2, 2, 7, 6, 4},
+    {2, 1, 3, 5, 4, 2},
+    {2, 3, 2, 5, 7, 3},
+    {3, 2, 4, 6, 5, 3},
+    {2, 2, 2, 7, 6, 4},
     // Rows at least one vector wide (simd.h: 16 floats with AVX-512, 8 with
     // AVX2) take the direct kernel (conv_direct.h) wherever a valid convolution
     // is computed: 11 channels = blocks of 5 and 6, an odd row count leaves a
     // single row, 18, 19 or 21 columns end with an overlapping column block at
     // either width, and fewer output than input channels (the last case) make
     // conv2d's input gradient a full convolution over a padded copy.
-    {2, 2, 11, 5, 21, 3}, {2, 3, 9, 4, 22, 2}, {2, 5, 2, 4, 20, 3},
+    {2, 2, 11, 5, 21, 3},
+    {2, 3, 9, 4, 22, 2},
+    {2, 5, 2, 4, 20, 3},
 };
 
 std::string describe(const ConvCase& c) {
