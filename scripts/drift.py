@@ -71,6 +71,7 @@ def normaliser(model_dir):
     hi = vector(n.get("joint_max"), path, "normalisation.joint_max")[:ARM_JOINTS]
     require(len(lo) == len(hi) == ARM_JOINTS and (hi > lo).all(), path,
             "joint_min and joint_max must give the 7 arm joints a range")
+
     def normalise(q):
         return low + (high - low) * (np.asarray(q, dtype=float)[..., :ARM_JOINTS] - lo) / (hi - lo)
     return normalise
