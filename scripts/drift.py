@@ -28,9 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from report import InputError, folder, load_traces, read_json, require, step_list, vector
-
-ARM_JOINTS = 7
+from report import (ARM_JOINTS, InputError, cube_position, folder, load_traces, read_json, require,
+                    step_list, vector)
 
 
 def demonstration_joints(path):
@@ -91,10 +90,9 @@ def drift(traces, demonstrations, normalise, steps):
         except (KeyError, TypeError, ValueError) as e:
             raise InputError(f"{trace_path}: malformed joints ({type(e).__name__}: {e})")
         require(len(demo) > 1, path, "a sequence needs at least two postures")
-        episode = t["episode"]
         try:
-            cube = [float(v) for v in episode["layout"][episode["cube"]][:2]]
-        except (KeyError, TypeError, ValueError):
+            cube = cube_position(t)
+        except InputError:
             cube = []  # only shown, so a trace without it still counts
         rows.append({"id": t["id"], "cube_xy": cube,
                      "first_target": float(np.linalg.norm(first - demo[1])),

@@ -28,9 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from report import InputError, load_traces, require, step_list
-
-ARM_JOINTS = 7
+from report import ARM_JOINTS, InputError, cube_position, load_traces, require, step_list
 
 
 def ridge_r2(features, target, fit_count, penalty=1e-3):
@@ -45,15 +43,6 @@ def ridge_r2(features, target, fit_count, penalty=1e-3):
     residual = design(test) @ weights - target[fit_count:]
     spread_of_target = ((target[fit_count:] - target[fit_count:].mean()) ** 2).sum()
     return 1.0 - (residual**2).sum() / max(spread_of_target, 1e-30)
-
-
-def cube_position(trace):
-    episode = trace["episode"]
-    try:
-        return [float(v) for v in episode["layout"][episode["cube"]][:2]]
-    except (KeyError, TypeError, ValueError, IndexError):
-        raise InputError(f"{trace['dir'] / 'trace.json'}: the episode has no layout position for "
-                         "its named cube")
 
 
 def readouts(traces, steps):

@@ -30,6 +30,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 TASKS = ["lift", "roll", "stack"]
+ARM_JOINTS = 7  # of the 8 joint values, the gripper's last
 TASK_COLOURS = {"lift": "#7b3294", "roll": "#e08214", "stack": "#1b9e77"}
 CUBE_MARKERS = {"red": "o", "green": "s", "blue": "^"}
 # Points 1-3 come from encoder (i-b), 4-6 from encoder (i-c).
@@ -174,6 +175,16 @@ def load_traces(trace_dir):
     require(len({len(s["lstm_top_h"]) for t in traces for s in t["steps"]}) == 1, root,
             "the traces' lstm_top_h differ in length (traces of different models?)")
     return traces
+
+
+def cube_position(trace):
+    """The (x, y) in metres of the trace's named cube, from its episode's layout."""
+    episode = trace["episode"]
+    try:
+        return [float(v) for v in episode["layout"][episode["cube"]][:2]]
+    except (KeyError, TypeError, ValueError, IndexError):
+        raise InputError(f"{trace['dir'] / 'trace.json'}: the episode has no layout position for "
+                         "its named cube")
 
 
 def frame(trace, i, camera="model"):
