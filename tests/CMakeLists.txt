@@ -113,6 +113,9 @@ target_link_libraries(test_sim_trace PRIVATE slv_sim_local)
 target_compile_definitions(test_sim_trace PRIVATE SLV_SIM_EXE="$<TARGET_FILE:slv-sim>"
                            SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SLV_PYTHON3="${SLV_PYTHON3}")
 add_dependencies(test_sim_trace slv-sim)
+slv_add_test(test_reach_script sim/test_reach_script.cpp)
+target_compile_definitions(test_reach_script PRIVATE SLV_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                           SLV_PYTHON3="${SLV_PYTHON3}")
 
 # Writes tests/perception/fixtures/ (not a test: its output is committed).
 add_executable(make_mask_fixtures sim/make_mask_fixtures.cpp)
