@@ -18,7 +18,8 @@ Markdown table:
   0: it closes at one depth whatever the cube's),
 - `side`: the same correlation for y,
 - `right row`: of the closes at a cube on one of the --rows depths (the training slots' two
-  rows by default), those nearer to the cube's row than to any other.
+  rows by default, as in Table II's case 1; case 2's random places are not counted), those
+  nearer to the cube's row than to any other (for two rows: on its side of their midpoint).
 
 A model whose reach medians look right can still close at one place for every cube; the slope
 tells the two apart (docs/training.md). --failures lists the failed episodes that closed, with
@@ -31,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from report import InputError, folder, read_json, require, task_order, vector
+from report import InputError, folder, read_json, require, spec_ids, task_order, vector
 
 
 def row_list(text):
@@ -40,15 +41,18 @@ def row_list(text):
         rows = sorted({float(s) for s in text.split(",")})
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a comma-separated list of depths: {text}")
+    if len(rows) < 2 or not all(np.isfinite(r) and r > 0 for r in rows):
+        raise argparse.ArgumentTypeError(f"needs two or more distinct positive depths: {text}")
     return rows
 
 
 def reach_of(result, path):
     """(id, task, success, cube xy, hand xy or None) of one episode result or trace."""
+    require(isinstance(result, dict), path, "not an episode result (a JSON object)")
     episode = result.get("episode")
     require(isinstance(episode, dict), path, "no episode object")
     cube, layout = episode.get("cube"), episode.get("layout")
-    require(isinstance(layout, dict) and cube in layout, path,
+    require(isinstance(cube, str) and isinstance(layout, dict) and cube in layout, path,
             "the episode's layout does not place its cube")
     cube_xy = vector(layout[cube], path, f"episode.layout.{cube}", 3)[:2]
     reach = result.get("reach")
@@ -70,16 +74,12 @@ def reach_of(result, path):
 
 def load_eval(root, per_case):
     """{(condition, task, case or ""): episodes} of an slv-sim eval folder."""
-    ids = None
-    if (root / "spec.json").is_file():
-        spec = read_json(root / "spec.json")
-        episodes = spec.get("episodes", []) if isinstance(spec, dict) else []
-        ids = {str(e.get("id")) for e in episodes if isinstance(e, dict)}
+    ids = spec_ids(root)
     groups = {}
     for condition in sorted(p for p in (root / "episodes").iterdir() if p.is_dir()):
         for path in sorted(condition.glob("*.json")):
             if ids is not None and path.stem not in ids:
-                continue  # a folder reused with other episodes keeps the earlier ones' files
+                continue
             e = reach_of(read_json(path), path)
             key = (condition.name, e["task"], e["case"] if per_case else "")
             groups.setdefault(key, []).append(e)
@@ -102,6 +102,11 @@ def load(path, per_case):
     require(groups, root, "holds no episode result (episodes/<condition>/*.json) and no trace "
             "(<id>/trace.json)")
     return groups
+
+
+def group_order(key):
+    """Conditions by name, then the tasks in the paper's order, then the cases."""
+    return key[0], task_order(key[1]), key[2]
 
 
 def correlation(a, b):
@@ -148,7 +153,7 @@ def main(argv=None):
           "| depth: correlation, slope | side: correlation | right row |\n" + "|" + " --- |" * 11)
     out = []
     for path, groups in loaded:
-        for key in sorted(groups, key=lambda k: (k[0], task_order(k[1]), k[2])):
+        for key in sorted(groups, key=group_order):
             s = summary(groups[key], args.rows)
             out.append({"results": str(path), "condition": key[0], "task": key[1], "case": key[2],
                         **s})
@@ -157,10 +162,10 @@ def main(argv=None):
                   f"{cell(s['depth_correlation'], 2)}, {cell(s['depth_slope'], 2)} | "
                   f"{cell(s['side_correlation'], 2)} | {s['right_row']} of {s['on_a_row']} |")
     if args.failures:
-        print("\n| results | condition | episode | cube (x, y) | hand (x, y) |\n" + "|" + " --- |" * 5)
+        print("\n| results | condition | episode | cube (x, y) | hand (x, y) |\n|" + " --- |" * 5)
         for path, groups in loaded:
-            for key, episodes in sorted(groups.items()):
-                for e in episodes:
+            for key in sorted(groups, key=group_order):
+                for e in groups[key]:
                     if not e["success"] and e["hand_xy"] is not None:
                         cube, hand = (", ".join(f"{v:.3f}" for v in e[k])
                                       for k in ("cube_xy", "hand_xy"))

@@ -116,18 +116,26 @@ def regression_of(result):
     return result.get("slv", regression.get("slv")), result.get("er_loss", er.get("loss"))
 
 
+def spec_ids(root):
+    """The episode ids of an slv-sim eval folder's spec.json, None without one. Only those count: a
+    folder reused with other episodes keeps the result files of the earlier ones."""
+    path = root / "spec.json"
+    if not path.is_file():
+        return None
+    spec = read_json(path)
+    episodes = spec.get("episodes") if isinstance(spec, dict) else None
+    require(isinstance(episodes, list), path, "no episodes list")
+    return {str(e.get("id")) for e in episodes if isinstance(e, dict)}
+
+
 def load_er_results(eval_dir):
     """Every episode result in which the error regression took at least one step."""
     root = folder(eval_dir, "--eval")
     er = root / "episodes" / "er"
     files = sorted(er.rglob("*.json")) if er.is_dir() else sorted(root.glob("*.json"))
     out = []
-    # Only the episodes of the evaluation's spec.json: a folder reused with other episodes keeps
-    # the result files of the earlier ones.
-    spec = root / "spec.json"
-    if er.is_dir() and spec.is_file():
-        episodes = read_json(spec).get("episodes", [])
-        ids = {str(e.get("id")) for e in episodes if isinstance(e, dict)}
+    ids = spec_ids(root) if er.is_dir() else None
+    if ids is not None:
         files = [p for p in files if p.stem in ids]
     for path in files:
         result = read_json(path)

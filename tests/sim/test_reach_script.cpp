@@ -1,7 +1,7 @@
 // scripts/reach.py: where the hand closed against the named cube, from hand-made result files of
 // slv-sim eval and slv-sim trace whose hand places are known, so the slope, the correlations and
-// the row choice it prints have exact expected values; a result without reach and a folder
-// without results are clear errors.
+// the row choice it prints have exact expected values; malformed results, a malformed spec.json
+// and a bad --rows are clear errors.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,6 +11,7 @@
 #include <string>
 
 #include "exit_status.h"
+#include "script_python.h"
 
 namespace {
 
@@ -22,8 +23,9 @@ std::string read(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// One episode's result as slv-sim eval and slv-sim trace write its reach: Lift of the red cube at
-// `cube`, the other two elsewhere; the hand at `hand` when told to close (no close without one).
+// One episode's result with the fields reach.py reads, as slv-sim eval writes them (runner.cpp's
+// result_json; a trace.json has the same without `case`): Lift of the red cube at `cube`, the
+// other two elsewhere; the hand at `hand` when told to close (no close without one).
 json result(const std::string& id, double cube_x, double cube_y, const json& hand, bool success) {
   const json layout = {
       {"red", {cube_x, cube_y, 0.0}}, {"green", {0.45, 0.15, 0.0}}, {"blue", {0.57, -0.15, 0.0}}};
@@ -51,12 +53,16 @@ class ReachScript : public testing::Test {
   void SetUp() override {
     dir_ = testing::TempDir() + "/slv_reach_" + std::to_string(getpid());
     fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_TRUE(slv::test::has_plotting(dir_ / "py.log"))
+        << "python3-numpy or python3-matplotlib is not installed for " << slv::test::python()
+        << " (scripts/install-deps.sh): " << read(dir_ / "py.log");
   }
   void TearDown() override { fs::remove_all(dir_); }
 
   // reach.py's exit status, its output in out.log.
   int reach(const std::string& arguments) {
-    return slv::test::exit_status(std::string(SLV_PYTHON3) + " " + SLV_SOURCE_DIR +
+    return slv::test::exit_status(slv::test::python() + " " + SLV_SOURCE_DIR +
                                   "/scripts/reach.py " + arguments + " > " +
                                   (dir_ / "out.log").string() + " 2>&1");
   }
@@ -84,7 +90,8 @@ TEST_F(ReachScript, TheDepthSlopeAndTheRowChoiceAreTheHandsAgainstTheCubes) {
   spec["episodes"].push_back({{"id", "lift-case1-04"}});
   write(eval / "episodes" / "er" / "lift-case1-04.json",
         result("lift-case1-04", 0.5, 0.0, nullptr, false));
-  write(eval / "episodes" / "er" / "stale.json", result("stale", 0.45, 0.0, {0.9, 0.9}, true));
+  write(eval / "episodes" / "er" / "stale.json",
+        result("stale", 0.45, 0.0, {0.9, 0.9}, false));  // in --failures if counted
   write(eval / "spec.json", spec);
 
   ASSERT_EQ(reach(eval.string() + " --failures --json " + (dir_ / "rows.json").string()), 0)
@@ -109,13 +116,17 @@ TEST_F(ReachScript, TheDepthSlopeAndTheRowChoiceAreTheHandsAgainstTheCubes) {
             std::string::npos)
       << log();
   EXPECT_EQ(log().find("stale"), std::string::npos) << log();
+  EXPECT_NE(log().find("| er | lift-case1-01 |"), std::string::npos) << log();
 }
 
 // A trace folder: one row per task, the closes of its trace.json files.
 TEST_F(ReachScript, ATraceFolderGivesOneRowPerTask) {
-  write(dir_ / "traces" / "seq_000" / "trace.json",
-        result("seq_000", 0.45, 0.0, {0.47, 0.0}, true));
-  write(dir_ / "traces" / "seq_001" / "trace.json", result("seq_001", 0.57, 0.15, nullptr, false));
+  json done = result("seq_000", 0.45, 0.0, {0.47, 0.0}, true);
+  json failed = result("seq_001", 0.57, 0.15, nullptr, false);
+  done.erase("case");
+  failed.erase("case");
+  write(dir_ / "traces" / "seq_000" / "trace.json", done);
+  write(dir_ / "traces" / "seq_001" / "trace.json", failed);
   ASSERT_EQ(reach((dir_ / "traces").string() + " --json " + (dir_ / "rows.json").string()), 0)
       << log();
   const json rows = json::parse(read(dir_ / "rows.json"))["rows"];
@@ -127,7 +138,7 @@ TEST_F(ReachScript, ATraceFolderGivesOneRowPerTask) {
   EXPECT_NEAR(rows[0]["hand_x_median"].get<double>(), 0.47, 1e-9);
 }
 
-TEST_F(ReachScript, AResultWithoutReachAndAFolderWithoutResultsAreClearErrors) {
+TEST_F(ReachScript, MalformedResultsAndABadRowsListAreClearErrors) {
   json old = result("lift-0", 0.45, 0.0, {0.45, 0.0}, true);
   old.erase("reach");
   write(dir_ / "old" / "episodes" / "er" / "lift-0.json", old);
@@ -140,8 +151,21 @@ TEST_F(ReachScript, AResultWithoutReachAndAFolderWithoutResultsAreClearErrors) {
   EXPECT_NE(log().find("holds no episode result"), std::string::npos) << log();
   EXPECT_EQ(log().find("Traceback"), std::string::npos) << log();
 
-  EXPECT_NE(reach((dir_ / "eval").string() + " --rows 0.45,x"), 0);
+  write(dir_ / "list" / "episodes" / "er" / "lift-0.json", json::array({1, 2}));
+  EXPECT_NE(reach((dir_ / "list").string()), 0);
+  EXPECT_NE(log().find("lift-0.json: not an episode result"), std::string::npos) << log();
+
+  write(dir_ / "spec" / "episodes" / "er" / "lift-0.json",
+        result("lift-0", 0.45, 0.0, nullptr, false));
+  write(dir_ / "spec" / "spec.json", {{"episodes", nullptr}});
+  EXPECT_NE(reach((dir_ / "spec").string()), 0);
+  EXPECT_NE(log().find("spec.json: no episodes list"), std::string::npos) << log();
+  EXPECT_EQ(log().find("Traceback"), std::string::npos) << log();
+
+  EXPECT_NE(reach((dir_ / "old").string() + " --rows 0.45,x"), 0);
   EXPECT_NE(log().find("not a comma-separated list of depths"), std::string::npos) << log();
+  EXPECT_NE(reach((dir_ / "old").string() + " --rows 0.45"), 0);
+  EXPECT_NE(log().find("needs two or more distinct positive depths"), std::string::npos) << log();
 }
 
 }  // namespace

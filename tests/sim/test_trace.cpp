@@ -10,7 +10,6 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -18,6 +17,7 @@
 #include "exit_status.h"
 #include "local_policy.h"
 #include "runner.h"
+#include "script_python.h"
 #include "sim/served_sim_model.h"
 #include "trace.h"
 
@@ -188,15 +188,8 @@ TEST_F(Traces, ABadVideoSizeOrBundleIsAClearError) {
 
 // ---- scripts/report.py --------------------------------------------------------------------
 
-// Debian's python3 as CMake found it, or SLV_REPORT_PYTHON.
-std::string python() {
-  const char* chosen = std::getenv("SLV_REPORT_PYTHON");
-  return chosen && *chosen ? chosen : SLV_PYTHON3;
-}
-
-bool has_plotting(const fs::path& log) {
-  return run(python() + " -c 'import matplotlib, numpy, PIL'", log) == 0;
-}
+using test::has_plotting;
+using test::python;
 
 // An evaluation folder as `slv-sim eval` writes it: episodes/er/<id>.json, one with the fields
 // of the evaluation (slv, er_loss) and one with only the policy's report, as `slv-sim run` has.
