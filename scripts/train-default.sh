@@ -53,43 +53,45 @@ case "$lm_text" in
 esac
 lm_layers=4
 lm_width=128
-# Batches of 2 give 20 updates per epoch where 8 gave 5. After 3 epochs the joint loss was 0.027
-# (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1: 0.024), and an epoch
-# takes about 20 s instead of 23 s on the 2-vCPU VM, since short batches pad less
-# (docs/training.md). At a constant rate the joint loss falls only to 0.0016 by epoch 100; ten
-# epochs at a tenth of the rate halved it and, given each demonstration's own SLV, the model went
-# from 1 to 5 of 14 training layouts done. So the last quarter trains at a tenth: 160 epochs in
-# all, about 80 min at 29 s per epoch, so that the whole script, evaluation included, fits in
-# about two hours.
-# The demonstrations are the paper's 10 Lift, 10 Roll and 20 Stack. Three times as many (each
-# arrangement used three times), trained for about as long (40 epochs of 60 updates, x0.1 after
-# 30, SLVs x25: about an hour), did worse in Table II, 6 of 120 with ER instead of 14 (both with
-# the paraphrases' language model and a language weight of 0.1): the joint loss ended 7 times
-# higher, and Lift grasped its cube in 1 of 80 episodes (docs/training.md).
-demo_lift=10
-demo_roll=10
-demo_stack=20
-joint_epochs=160
+# Batches of 2 give 20 updates per epoch of 40 demonstrations where 8 gave 5. After 3 epochs the
+# joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1:
+# 0.024), since short batches pad less (docs/training.md). At a constant rate the joint loss of
+# the paper's teacher forcing fell only to 0.0016 by epoch 100; ten epochs at a tenth of the rate
+# halved it, so the recipe ends at a tenth.
+# The demonstrations: each of the dataset's 40 arrangements three times (the paper's 10 Lift, 10
+# Roll and 20 Stack, times three), with other named cubes each time; case 1's arrangements stay
+# held out. With 40, the motion did not follow the named cube's depth (a slope of the hand's x on
+# the cube's between -0.42 and 0.20 in every finished run); with 120 in the windowed loop below it
+# did (0.31 / 0.35 at epoch 100), since the same place then asks for other reaches. An epoch is 60
+# updates, 52 s on the 2-vCPU AVX-512 VM: 200 epochs, x0.1 after 75, are about 2.9 h.
+demo_lift=30
+demo_roll=30
+demo_stack=60
+joint_epochs=200
 joint_batch=2
 joint_lr=0.001
-joint_lr_milestone=120
+joint_lr_milestone=75
 # Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
 # the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
 # so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
 # about as far as in 1600 at one rate (the paper trains 5000).
 joint_slv_lr_scale=10
-# An SLV per demonstration, as the paper (sequence), or one per instruction (instruction).
-joint_slv_per=sequence
+# An SLV per demonstration, as the paper (sequence), or one per instruction (instruction): the
+# sequences of one instruction share its SLV, so the regression, which has only the instruction,
+# looks for one point per instruction and the motion cannot lean on a sequence's own SLV.
+joint_slv_per=instruction
 # Gamma, the language loss's weight: the paper's 0.1 (see LM_TEXT above for 1).
 joint_language_weight=0.1
 # The noise on the inputs (std, in the normalised units of [0.1, 0.9]): SARNN's first 0.02 for both.
 joint_image_noise=0.02
 joint_joint_noise=0.02
 # The share of the model's own previous prediction in each step's input joints: 0 is the paper's
-# teacher forcing, under which the motion can follow the recorded path once the arm moves.
-joint_joint_feedback=0
-# With feedback, every this-many-th step is fed the recorded joints again (0: never).
-joint_joint_feedback_reset=0
+# teacher forcing, under which the motion can follow the recorded path once the arm moves and
+# need not read the cube; 1 trains the closed loop the simulator runs.
+joint_joint_feedback=1
+# With feedback, every this-many-th step is fed the recorded joints again (0: never): errors
+# compound over 10 steps only, which fits tighter than the full loop (docs/training.md).
+joint_joint_feedback_reset=10
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
 # docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
