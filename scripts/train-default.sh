@@ -93,10 +93,11 @@ joint_joint_feedback=1
 # compound over 10 steps only, which fits tighter than the full loop (docs/training.md).
 joint_joint_feedback_reset=10
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
-# says otherwise): 0.05 found the most right tasks on seed 1's episodes in the sweep of
-# docs/training.md; the card's table is seed 0's, so the choice is not fitted to it.
+# says otherwise). On seed 1's episodes (5 per cell, docs/training.md) 0.2 read the task right in
+# 30 of 30 with the paper's wording ("Roll the red cube") and 15 of 30 held-out paraphrases; 0.05
+# read 25 and 17, 0.1 28 and 15. The card's table is seed 0's, so the choice is not fitted to it.
 er_iterations=10
-er_lr=0.05
+er_lr=0.2
 # The paper's regression: from zero, every token counted. Two options beyond it, from zero and
 # each task's mean training SLV (--er-starts tasks) with each token's loss capped at 6 nats,
 # read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52 on
