@@ -30,9 +30,9 @@ train="build/model/slv-train --threads $threads --seed $seed"
 # tokens over both and batches of similar length: after one epoch (12 min; 27 min with random
 # batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against 236 at
 # 13.6: 37 nats per sentence against 74. With it and a language weight of 1, Table II had 16 of 120
-# episodes done with ER and 13 without (this recipe: 14 and 7, both before the simulator's gripper
-# loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the paper's
-# Lift sentences right in 21 of 40 layouts (this recipe: 40), so it is not the default
+# episodes done with ER and 13 without (the first default: 14 and 7, both before the simulator's
+# gripper loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the paper's
+# Lift sentences right in 21 of 40 layouts (the first default: 40), so it is not the default
 # (docs/training.md).
 lm_text=${LM_TEXT:-instructions}
 case "$lm_text" in
@@ -63,7 +63,7 @@ lm_width=128
 # held out. With 40, the motion did not follow the named cube's depth (a slope of the hand's x on
 # the cube's between -0.42 and 0.20 in every finished run); with 120 in the windowed loop below it
 # did (0.31 / 0.35 at epoch 100), since the same place then asks for other reaches. An epoch is 60
-# updates, 52 s on the 2-vCPU AVX-512 VM: 200 epochs, x0.1 after 75, are about 2.9 h.
+# updates, 50 s in the median on the 2-vCPU AVX-512 VM: 200 epochs, x0.1 after 75, about 2.8 h.
 demo_lift=30
 demo_roll=30
 demo_stack=60
@@ -71,10 +71,11 @@ joint_epochs=200
 joint_batch=2
 joint_lr=0.001
 joint_lr_milestone=75
-# Each SLV gets one update per epoch (a weight one per batch), and RAdam moves a value by about
-# the learning rate per update: at 0.001 the SLVs were all within 0.01 of zero after 20 epochs,
-# so the motion learned to do without them. Ten times the rate lets them spread in 160 epochs
-# about as far as in 1600 at one rate (the paper trains 5000).
+# Measured with an SLV per demonstration (the first default): each SLV got one update per epoch
+# (a weight one per batch), and RAdam moves a value by about the learning rate per update, so at
+# 0.001 the SLVs were all within 0.01 of zero after 20 epochs and the motion learned to do
+# without them. Ten times the rate let them spread in 160 epochs about as far as in 1600 at one
+# rate (the paper trains 5000). An instruction's SLV, shared by its sequences, gets more.
 joint_slv_lr_scale=10
 # An SLV per demonstration, as the paper (sequence), or one per instruction (instruction): the
 # sequences of one instruction share its SLV, so the regression, which has only the instruction,
@@ -101,8 +102,8 @@ er_lr=0.2
 # The paper's regression: from zero, every token counted. Two options beyond it, from zero and
 # each task's mean training SLV (--er-starts tasks) with each token's loss capped at 6 nats,
 # read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52 on
-# the paraphrases' model, but Table II's episodes succeeded less often with them (7 of 120 with
-# ER, against 14): the decoded instruction and the motion disagreed about the SLV. At epoch 90 of
+# the paraphrases' model, but Table II's episodes of the first default succeeded less often with
+# them (7 of 120 with ER, against 14): the decoded instruction and the motion disagreed about the SLV. At epoch 90 of
 # the WordNet model's run they read 54-56 where the paper's read 54 (docs/training.md).
 er_starts=zero
 er_token_loss_cap=0
@@ -112,6 +113,13 @@ if [ "${1:-}" = "--paper" ]; then
   joint_epochs=5000
   joint_lr_milestone=0  # one learning rate throughout, and for all, as in the paper
   joint_slv_lr_scale=1
+  # The paper's data and teacher forcing, an SLV per demonstration.
+  demo_lift=10
+  demo_roll=10
+  demo_stack=20
+  joint_joint_feedback=0
+  joint_joint_feedback_reset=0
+  joint_slv_per=sequence
   work=${WORK:-data/pipeline-paper}
 fi
 
