@@ -97,8 +97,8 @@ def load_trace_folder(root):
 
 def load(path, per_case):
     root = folder(path, "results")
-    eval_folder = (root / "episodes").is_dir()
-    groups = load_eval(root, per_case) if eval_folder else load_trace_folder(root)
+    groups = (load_eval(root, per_case) if (root / "episodes").is_dir()
+              else load_trace_folder(root))
     require(groups, root, "holds no episode result (episodes/<condition>/*.json) and no trace "
             "(<id>/trace.json)")
     return groups
@@ -113,6 +113,10 @@ def correlation(a, b):
     return float(np.corrcoef(a, b)[0, 1]) if len(a) > 2 and a.std() > 0 and b.std() > 0 else None
 
 
+def nearest_row(rows, x):
+    return min(rows, key=lambda r: abs(x - r))
+
+
 def summary(episodes, rows):
     closes = [e for e in episodes if e["hand_xy"] is not None]
     cube = np.array([e["cube_xy"] for e in closes]).reshape(-1, 2)
@@ -125,8 +129,7 @@ def summary(episodes, rows):
          "side_correlation": correlation(cube[:, 1], hand[:, 1])}
     on_row = [(c[0], h[0]) for c, h in zip(cube, hand) if min(abs(c[0] - r) for r in rows) < 1e-6]
     s["on_a_row"] = len(on_row)
-    s["right_row"] = sum(min(rows, key=lambda r: abs(h - r)) == min(rows, key=lambda r: abs(c - r))
-                         for c, h in on_row)
+    s["right_row"] = sum(nearest_row(rows, h) == nearest_row(rows, c) for c, h in on_row)
     return s
 
 

@@ -67,6 +67,9 @@ lm_width=128
 demo_lift=30
 demo_roll=30
 demo_stack=60
+# The share of each task's demonstrations at random test-range places instead of the training
+# positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
+demo_test_share=0
 joint_epochs=200
 joint_batch=2
 joint_lr=0.001
@@ -117,6 +120,7 @@ if [ "${1:-}" = "--paper" ]; then
   demo_lift=10
   demo_roll=10
   demo_stack=20
+  demo_test_share=0
   joint_joint_feedback=0
   joint_joint_feedback_reset=0
   joint_slv_per=sequence
@@ -137,7 +141,7 @@ stage() { echo "== $*"; }
 stage "demonstrations ($work/demonstrations)"
 if [ ! -f "$work/demonstrations/manifest.json" ]; then
   $sim collect --seed "$seed" --lift $demo_lift --roll $demo_roll --stack $demo_stack \
-    --out "$work/demonstrations"
+    --test-share $demo_test_share --out "$work/demonstrations"
 fi
 
 stage "paraphrase corpus ($work/corpus)"

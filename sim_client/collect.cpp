@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <random>
 
@@ -33,17 +34,25 @@ std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& o) {
       {CubeColour::Red, CubeColour::Green}, {CubeColour::Red, CubeColour::Blue},
       {CubeColour::Green, CubeColour::Red}, {CubeColour::Green, CubeColour::Blue},
       {CubeColour::Blue, CubeColour::Red},  {CubeColour::Blue, CubeColour::Green}};
+  if (!(o.test_share >= 0 && o.test_share <= 1))
+    throw std::invalid_argument("test_share must lie in [0, 1]");
   std::mt19937_64 rng(o.seed);
+  // A stream of its own, so that the training-position episodes do not depend on the share.
+  std::mt19937_64 test_places(o.seed ^ 0x7465737452616e67ull);
   std::vector<EpisodeSpec> out;
+  size_t at_slots = 0;
   for (const auto& [task, count] :
        {std::pair{Task::Lift, o.lift}, {Task::Roll, o.roll}, {Task::Stack, o.stack}}) {
+    const int first_in_test_range = count - int(std::lround(count * o.test_share));
     for (int i = 0; i < count; ++i) {
       EpisodeSpec s;
       const CubeColour colour = kAllColours[size_t(i) % kCubes];
       s.goal = task == Task::Stack ? TaskGoal{task, kPairs[i % 6].first, kPairs[i % 6].second}
                                    : TaskGoal{task, colour, colour};
-      s.layout =
-          layout_at_slots(arrangements[out.size() * kArrangementStride % arrangements.size()]);
+      s.layout = i >= first_in_test_range
+                     ? random_test_layout(test_places)
+                     : layout_at_slots(
+                           arrangements[at_slots++ * kArrangementStride % arrangements.size()]);
       s.instruction = canonical_instruction(s.goal);
       s.seed = rng();
       s.id = std::string(task_name(task)) + "-" + std::to_string(i);
@@ -110,6 +119,8 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
                 {"seed", o.seed},
                 {"rest_steps", o.rest_steps},
                 {"scene_sha256", sha256_hex(scene_text)}};
+  // Only when set, so that the paper's kind of dataset keeps the content hash it always had.
+  if (o.test_share > 0) set.source["test_share"] = o.test_share;
   report.content_sha256 = write_demonstrations(dir, set);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -4,13 +4,17 @@
 // written in the format of model/train/demonstrations.h with the episode each
 // sequence came from.
 //
-// Sequence k uses demonstration_arrangements()[23k mod 40], so that within
-// each task the named cube stands on every one of the six slots; the named
-// colours cycle through red, green, blue (Lift, Roll) and through the six
-// ordered pairs (Stack). Each demonstration runs the expert's whole plan and
-// then holds its last targets for `rest_steps`, so a learned policy also sees
-// how a finished task looks; it must pass the task's check at the end. A
-// failed attempt is retried with a fresh variation (seed).
+// The k-th demonstration at the training positions uses
+// demonstration_arrangements()[23k mod 40], so that within each task the named
+// cube stands on every one of the six slots; the named colours cycle through
+// red, green, blue (Lift, Roll) and through the six ordered pairs (Stack).
+// Beyond the paper, `test_share` moves the last part of each task's
+// demonstrations to random places of the test range (case 2's), so that the
+// motion is shown depths, sides and yaws between the slots.
+//
+// Each demonstration runs the expert's whole plan and then holds its last targets for `rest_steps`,
+// so a learned policy also sees how a finished task looks; it must pass the task's check at the
+// end. A failed attempt is retried with a fresh variation (seed).
 #pragma once
 
 #include <cstdint>
@@ -24,14 +28,18 @@ namespace slv::sim {
 
 struct CollectOptions {
   int lift = 10, roll = 10, stack = 20;
-  uint64_t seed = 0;     // draws every demonstration's variation
+  // The share of each task's demonstrations, rounded, at random_test_layout() places (the
+  // task's last ones); 0 is the paper's dataset, all at the training positions.
+  double test_share = 0;
+  uint64_t seed = 0;     // draws every demonstration's variation and the test-range places
   int rest_steps = 5;    // after the plan's end
   int max_attempts = 5;  // per demonstration
   int image_size = 64;
 };
 
 // The episodes to record, in order (Lift, Roll, Stack); step limits are set
-// when each is recorded, from the expert's plan.
+// when each is recorded, from the expert's plan. Throws std::invalid_argument
+// for a test_share outside [0, 1].
 std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& options);
 
 struct TaskSummary {

@@ -330,6 +330,9 @@ int run_cli(int argc, char** argv) {
   c->add_option("--roll", collect_options.roll, "Roll demonstrations")->check(CLI::Range(0, 1000));
   c->add_option("--stack", collect_options.stack, "Stack demonstrations")
       ->check(CLI::Range(0, 1000));
+  c->add_option("--test-share", collect_options.test_share,
+                "share of each task's demonstrations at random test-range places (0: none)")
+      ->check(CLI::Range(0.0, 1.0));
   c->add_option("--seed", collect_options.seed, "draws each demonstration's variation");
 
   ShowArgs show_args;

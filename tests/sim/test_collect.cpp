@@ -64,6 +64,56 @@ TEST(DemonstrationSpecs, FollowThePapersCountsAndCoverEverySlot) {
   EXPECT_EQ(seeds.size(), 40u);
 }
 
+TEST(DemonstrationSpecs, ATestShareMovesEachTasksLastOnesIntoTheTestRange) {
+  CollectOptions o;
+  o.lift = o.roll = 30;
+  o.stack = 60;
+  o.test_share = 1.0 / 3;
+  const std::vector<EpisodeSpec> specs = demonstration_specs(o);
+  ASSERT_EQ(specs.size(), 120u);
+  std::map<Task, int> in_range, at_slots;
+  std::map<Task, std::set<CubeColour>> range_colours;
+  std::map<Arrangement, int> arrangement_uses;
+  std::set<std::pair<CubeColour, CubeColour>> range_pairs;
+  for (const EpisodeSpec& s : specs) {
+    Arrangement a;
+    for (int c = 0; c < kCubes; ++c) a[c] = slot_of(s.layout[c]);
+    if (a[0] >= 0 && a[1] >= 0 && a[2] >= 0) {
+      at_slots[s.goal.task] += 1;
+      EXPECT_EQ(in_range[s.goal.task], 0) << s.id << ": the test-range ones come last";
+      arrangement_uses[a] += 1;
+      continue;
+    }
+    in_range[s.goal.task] += 1;
+    range_colours[s.goal.task].insert(s.goal.cube);
+    if (s.goal.task == Task::Stack) range_pairs.insert({s.goal.cube, s.goal.base});
+    for (int c = 0; c < kCubes; ++c) {
+      const CubePlacement& p = s.layout[c];
+      EXPECT_EQ(slot_of(p), -1) << s.id;
+      EXPECT_TRUE(p.x >= kTestRange.x_min && p.x <= kTestRange.x_max) << s.id;
+      EXPECT_TRUE(p.y >= kTestRange.y_min && p.y <= kTestRange.y_max) << s.id;
+      EXPECT_LE(std::abs(p.yaw), kTestRange.yaw_max) << s.id;
+    }
+  }
+  EXPECT_EQ(in_range[Task::Lift], 10);
+  EXPECT_EQ(in_range[Task::Roll], 10);
+  EXPECT_EQ(in_range[Task::Stack], 20);
+  EXPECT_EQ(at_slots[Task::Lift] + at_slots[Task::Roll] + at_slots[Task::Stack], 80);
+  // The 80 at the training positions go through the dataset's 40 arrangements twice.
+  EXPECT_EQ(arrangement_uses.size(), 40u);
+  for (const auto& [arrangement, uses] : arrangement_uses) EXPECT_EQ(uses, 2);
+  for (Task t : {Task::Lift, Task::Roll, Task::Stack}) EXPECT_EQ(range_colours[t].size(), 3u);
+  EXPECT_EQ(range_pairs.size(), 6u);
+
+  // Without a share the training-position episodes are the paper's kind, whatever the counts.
+  o.test_share = 0;
+  const std::vector<EpisodeSpec> none = demonstration_specs(o);
+  EXPECT_EQ(none[0].seed, specs[0].seed);
+  EXPECT_EQ(episode_spec_json(none[0]), episode_spec_json(specs[0]));
+  o.test_share = 1.5;
+  EXPECT_THROW(demonstration_specs(o), std::invalid_argument);
+}
+
 class Collect : public testing::Test {
  protected:
   static void SetUpTestSuite() {
