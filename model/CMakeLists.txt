@@ -25,6 +25,7 @@ add_library(slv_model
   text/tokenizer.cpp
   text/bpe_train.cpp
   text/paraphrase.cpp
+  text/noise_words.cpp
   text/instruction_reading.cpp
   nn/parameters.cpp
   rwkv/rwkv.cpp

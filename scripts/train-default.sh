@@ -52,6 +52,10 @@ case "$lm_text" in
     ;;
 esac
 lm_layers=4
+# Copies of the sentences with made-up words (slv-train lm and joint --noise-words), so that a
+# word the language model has never seen stops steering the regression (model/text/noise_words.h):
+# the share of such copies in the language model's text and among each sequence's sentences.
+noise_words=0
 lm_width=128
 # Batches of 2 give 20 updates per epoch of 40 demonstrations where 8 gave 5. After 3 epochs the
 # joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1:
@@ -178,7 +182,7 @@ if [ ! -f "$work/lm/rwkv.safetensors" ]; then
   # shellcheck disable=SC2046,SC2086
   $train lm --tokenizer "$work/tokenizer.json" --corpus $lm_corpus $lm_batches \
     --test "$work/corpus/test.txt" --layers $lm_layers --width $lm_width \
-    --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
+    --noise-words $noise_words --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
 fi
 
 # Run even when done: resumed at its last epoch it trains nothing and only writes the bundle again,
@@ -191,7 +195,7 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --language-weight $joint_language_weight \
   --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
   --joint-feedback $joint_joint_feedback --joint-feedback-reset $joint_joint_feedback_reset \
-  --slv-per $joint_slv_per \
+  --slv-per $joint_slv_per --noise-words $noise_words \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
@@ -233,7 +237,7 @@ cp -r "$work/joint/bundle" models/default.new
   echo
   echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
   echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`"
-  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text"
+  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text, pseudo-word share $noise_words"
   echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
   echo
   echo "## Evaluation (\`slv-sim eval --episodes $eval_episodes\`, seed 0)"

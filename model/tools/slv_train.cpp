@@ -27,6 +27,7 @@
 #include "io/files.h"
 #include "io/sha256.h"
 #include "rwkv/checkpoint.h"
+#include "text/noise_words.h"
 #include "text/paraphrase.h"
 #include "tools/data_commands.h"
 #include "tools/epochs.h"
@@ -41,6 +42,9 @@ namespace fs = std::filesystem;
 constexpr char kRwkvFile[] = "rwkv.safetensors";
 constexpr char kBundleDir[] = "bundle";
 constexpr char kTrainingSlvsFile[] = "training_slvs.json";
+constexpr char kNoiseWordsHelp[] =
+    "Adds copies of the sentences with made-up words (a word replaced or one or two inserted) to "
+    "make this share of them, so that unknown words stop steering the regression (0: none)";
 
 struct Common {
   int threads = std::max(1u, std::thread::hardware_concurrency());
@@ -57,8 +61,9 @@ struct LmArgs {
   std::string tokenizer = "tokenizer.json";
   std::vector<std::string> corpus;
   std::string test;
-  RwkvConfig rwkv;    // the vocabulary is the tokenizer's
-  LmOptions options;  // the seed is --seed
+  RwkvConfig rwkv;         // the vocabulary is the tokenizer's
+  LmOptions options;       // the seed is --seed
+  double noise_words = 0;  // the share of pseudo-word copies in the text (text/noise_words.h)
   Schedule schedule{"lm", 10, 1, false};
 };
 
@@ -79,6 +84,7 @@ struct JointArgs {
   // "sequence": an SLV per training sequence (the paper); "instruction": the sequences of one
   // instruction (DatasetSequence::task, the same task and cubes) share one.
   std::string slv_per = "sequence";
+  double noise_words = 0;  // the share of pseudo-word copies among each sequence's sentences
   Schedule schedule{"joint", 100, 10, false};
 };
 
@@ -141,7 +147,9 @@ void run_lm(const LmArgs& a, const Common& common) {
   const Rwkv rwkv(store, config, rng);
   LmOptions options = a.options;
   options.seed = common.seed;
-  LmTrainer trainer(store, rwkv, encode_lines(tokenizer, read_lines(a.corpus)), options);
+  const std::vector<std::string> text =
+      with_noisy_copies(read_lines(a.corpus), a.noise_words, common.seed);
+  LmTrainer trainer(store, rwkv, encode_lines(tokenizer, text), options);
   EpochHooks hooks = checkpoint_hooks(trainer);
   hooks.run = [&] {
     Terms terms{{"loss", trainer.run_epoch()}};
@@ -189,6 +197,9 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
                                       : "one per sequence")
        << "\n- input noise: images " << a.options.image_noise << ", joints "
        << a.options.joint_noise;
+  if (a.noise_words > 0)
+    card << "\n- pseudo-words: copies of the sentences with made-up words, " << a.noise_words
+         << " of each sequence's";
   if (a.options.joint_feedback > 0) {
     card << "\n- joint feedback " << a.options.joint_feedback
          << ": that share of each step's input joints is the step before's prediction";
@@ -314,7 +325,10 @@ Normalisation dataset_normalisation(const JointArgs& a, const nlohmann::json& st
 void run_joint(const JointArgs& a, const Common& common) {
   if (a.options.joint_feedback_reset > 0 && a.options.joint_feedback == 0)
     throw std::invalid_argument("--joint-feedback-reset needs --joint-feedback above 0");
-  const std::vector<DatasetSequence> data = read_dataset(a.data);
+  std::vector<DatasetSequence> data = read_dataset(a.data);
+  // Appended after the sentences, so the first stays the canonical one the bundle records.
+  for (size_t i = 0; i < data.size(); ++i)
+    data[i].instructions = with_noisy_copies(data[i].instructions, a.noise_words, common.seed + i);
   const nlohmann::json stamp = prepared_stamp(a.data);
   const Normalisation normalisation = dataset_normalisation(a, stamp);
   const Tokenizer tokenizer = Tokenizer::load(a.tokenizer);
@@ -487,6 +501,8 @@ int main(int argc, char** argv) {
                  "Batches group sentences of similar length, up to this many tokens apart "
                  "(none given: random batches)")
       ->check(CLI::NonNegativeNumber);
+  lm->add_option("--noise-words", lm_args.noise_words, kNoiseWordsHelp)
+      ->check(CLI::Range(0.0, 0.9));
   add_schedule(lm, lm_args.schedule)
       ->footer("Writes OUT/rwkv.safetensors, OUT/log.jsonl and OUT/checkpoint.safetensors.\n");
 
@@ -565,6 +581,8 @@ int main(int argc, char** argv) {
                    "the same task and cubes share one, so the motion cannot keep a sequence's "
                    "layout in it)")
       ->check(CLI::IsMember({"sequence", "instruction"}));
+  joint->add_option("--noise-words", joint_args.noise_words, kNoiseWordsHelp)
+      ->check(CLI::Range(0.0, 0.9));
   joint->add_option("--dtype", joint_args.dtype, "Weights of the bundle")
       ->check(CLI::IsMember({"f32", "f16"}));
   add_schedule(joint, joint_args.schedule)

@@ -291,6 +291,29 @@ TEST_F(SlvTrain, SequencesOfOneInstructionShareAnSlvWithSlvPerInstruction) {
   EXPECT_EQ(run(joint("bad", 0, "--slv-per demonstration")), 1);
 }
 
+// Pseudo-word copies change what both trainings see, and the joint card says so.
+TEST_F(SlvTrain, NoiseWordsChangeTheLanguageTrainingAndAreOnTheCard) {
+  prepare();
+  const double clean_lm = log_lines(dir_ / "lm/log.jsonl")[0]["loss"].get<double>();
+  ASSERT_EQ(run("--threads 1 lm --corpus corpus.txt --layers 1 --width 16 --epochs 1 --batch 4 "
+                "--noise-words 0.5 --out noisy-lm"),
+            0)
+      << err_;
+  EXPECT_NE(log_lines(dir_ / "noisy-lm/log.jsonl")[0]["loss"].get<double>(), clean_lm);
+  EXPECT_EQ(run("--threads 1 lm --corpus corpus.txt --epochs 1 --noise-words 0.95 --out bad"), 1);
+
+  ASSERT_EQ(run(joint("clean", 1)), 0) << err_;
+  ASSERT_EQ(run(joint("noisy", 1, "--noise-words 0.5")), 0) << err_;
+  EXPECT_NE(log_lines(dir_ / "noisy/log.jsonl")[0]["language"].get<double>(),
+            log_lines(dir_ / "clean/log.jsonl")[0]["language"].get<double>());
+  EXPECT_THAT(read(dir_ / "noisy/bundle/card.md"),
+              HasSubstr("\n- pseudo-words: copies of the sentences with made-up words, 0.5 of "));
+  EXPECT_THAT(read(dir_ / "clean/bundle/card.md"), Not(HasSubstr("pseudo-words")));
+  // The canonical sentence stays the one the bundle records for each sequence.
+  const json slvs = json::parse(read(dir_ / "noisy/bundle/training_slvs.json"))["sequences"];
+  EXPECT_EQ(slvs[0]["instruction"], "Lift the red cube");
+}
+
 // scripts/wordnet-text.sh, the language model's general English, on one synset of each part of
 // speech in WordNet's data-file format (a licence header of lines that start with spaces first).
 TEST_F(SlvTrain, WordnetTextHasEverySynonymSetGlossAndExampleOnALine) {
