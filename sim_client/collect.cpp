@@ -37,7 +37,7 @@ std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& o) {
   if (!(o.test_share >= 0 && o.test_share <= 1))
     throw std::invalid_argument("test_share must lie in [0, 1]");
   std::mt19937_64 rng(o.seed);
-  // A stream of its own, so that the training-position episodes do not depend on the share.
+  // A stream of its own, so that each episode's variation seed is the one it has without a share.
   std::mt19937_64 test_places(o.seed ^ 0x7465737452616e67ull);
   std::vector<EpisodeSpec> out;
   size_t at_slots = 0;

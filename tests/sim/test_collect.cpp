@@ -105,11 +105,15 @@ TEST(DemonstrationSpecs, ATestShareMovesEachTasksLastOnesIntoTheTestRange) {
   for (Task t : {Task::Lift, Task::Roll, Task::Stack}) EXPECT_EQ(range_colours[t].size(), 3u);
   EXPECT_EQ(range_pairs.size(), 6u);
 
-  // Without a share the training-position episodes are the paper's kind, whatever the counts.
+  // The share moves places only: every episode keeps the variation seed and goal it has without.
   o.test_share = 0;
   const std::vector<EpisodeSpec> none = demonstration_specs(o);
-  EXPECT_EQ(none[0].seed, specs[0].seed);
-  EXPECT_EQ(episode_spec_json(none[0]), episode_spec_json(specs[0]));
+  ASSERT_EQ(none.size(), specs.size());
+  for (size_t i = 0; i < specs.size(); ++i) {
+    EXPECT_EQ(none[i].seed, specs[i].seed) << specs[i].id;
+    EXPECT_EQ(none[i].instruction, specs[i].instruction) << specs[i].id;
+  }
+  EXPECT_EQ(episode_spec_json(none[0]), episode_spec_json(specs[0])) << "the first Lift at a slot";
   o.test_share = 1.5;
   EXPECT_THROW(demonstration_specs(o), std::invalid_argument);
 }
