@@ -31,9 +31,9 @@ train="build/model/slv-train --threads $threads --seed $seed"
 # batches) the held-out perplexity was 22.3 per token at 12.0 tokens per sentence, against 236 at
 # 13.6: 37 nats per sentence against 74. With it and a language weight of 1, Table II had 16 of 120
 # episodes done with ER and 13 without (the first default: 14 and 7, both before the simulator's
-# gripper loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the paper's
-# Lift sentences right in 21 of 40 layouts (the first default: 40), so it is not the default
-# (docs/training.md).
+# gripper loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the
+# paper's Lift sentences right in 21 of 40 layouts (the first default: 40), so it is not the
+# default (docs/training.md).
 lm_text=${LM_TEXT:-instructions}
 case "$lm_text" in
   instructions)
@@ -52,11 +52,11 @@ case "$lm_text" in
     ;;
 esac
 lm_layers=4
+lm_width=128
 # Copies of the sentences with made-up words (slv-train lm and joint --noise-words), so that a
 # word the language model has never seen stops steering the regression (model/text/noise_words.h):
 # the share of such copies in the language model's text and among each sequence's sentences.
 noise_words=0
-lm_width=128
 # Batches of 2 give 20 updates per epoch of 40 demonstrations where 8 gave 5. After 3 epochs the
 # joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1:
 # 0.024), since short batches pad less (docs/training.md). At a constant rate the joint loss of
@@ -110,8 +110,9 @@ er_lr=0.2
 # each task's mean training SLV (--er-starts tasks) with each token's loss capped at 6 nats,
 # read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52 on
 # the paraphrases' model, but Table II's episodes of the first default succeeded less often with
-# them (7 of 120 with ER, against 14): the decoded instruction and the motion disagreed about the SLV. At epoch 90 of
-# the WordNet model's run they read 54-56 where the paper's read 54 (docs/training.md).
+# them (7 of 120 with ER, against 14): the decoded instruction and the motion disagreed about the
+# SLV. At epoch 90 of the WordNet model's run they read 54-56 where the paper's read 54
+# (docs/training.md).
 er_starts=zero
 er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}
