@@ -62,6 +62,6 @@ target_include_directories(slv_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${O
 target_link_libraries(slv_perception PUBLIC slv_model ${OpenCV_LIBS} PRIVATE PNG::PNG JPEG::JPEG)
 
 # The training pipeline's command line.
-add_executable(slv-train tools/slv_train.cpp tools/data_commands.cpp tools/epochs.cpp
-                         tools/progress.cpp)
+add_executable(slv-train tools/slv_train.cpp tools/data_commands.cpp tools/joint_command.cpp
+                         tools/epochs.cpp tools/progress.cpp)
 target_link_libraries(slv-train PRIVATE slv_perception)

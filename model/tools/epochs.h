@@ -2,8 +2,11 @@
 // remaining epochs with progress and log, checkpoint on a schedule.
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <thread>
 
 #include "tools/progress.h"
 
@@ -12,6 +15,13 @@ namespace slv::tools {
 // The files of a run's output folder.
 inline constexpr char kCheckpoint[] = "checkpoint.safetensors";
 inline constexpr char kLog[] = "log.jsonl";
+inline constexpr char kRwkvFile[] = "rwkv.safetensors";  // what `lm` trains
+
+// --threads and --seed, which every training command takes.
+struct Common {
+  int threads = std::max(1u, std::thread::hardware_concurrency());
+  uint64_t seed = 0;
+};
 
 struct Schedule {
   std::string out;  // output folder, created if needed
@@ -31,6 +41,18 @@ struct Outcome {
   double seconds = 0;  // of all epochs, a resumed run's earlier ones included
   Terms last;          // of the last epoch (in the log, when this call ran none)
 };
+
+// The checkpoint side of the hooks, alike for Trainer and LmTrainer.
+template <typename T>
+EpochHooks checkpoint_hooks(T& trainer) {
+  EpochHooks hooks;
+  hooks.load = [&trainer](const std::string& path) {
+    trainer.load_checkpoint(path);
+    return trainer.epochs_done();
+  };
+  hooks.save = [&trainer](const std::string& path) { trainer.save_checkpoint(path); };
+  return hooks;
+}
 
 // Runs the epochs the checkpoint has not seen (all of them without resume), drawing and logging
 // each, and checkpoints every `checkpoint_every` epochs and after the last.
