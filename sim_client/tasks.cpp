@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace slv::sim {
@@ -30,6 +31,16 @@ bool on_table(const CubeState& c, const Thresholds& t) {
 
 std::string colour(CubeColour c) {
   return colour_name(c);
+}
+
+// Where a stacked cube came to rest against where it belongs, for the failure's reason ("2.5 cm
+// beside the base's centre, 4.0 cm below its top"): a near miss reads apart from a cube set
+// down anywhere.
+std::string placement(double across_m, double up_m) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%.1f cm beside the base's centre, %.1f cm %s its top",
+                100 * across_m, 100 * std::abs(up_m), up_m < 0 ? "below" : "above");
+  return text;
 }
 
 // The first cube other than those the task may move that has moved, as a
@@ -64,7 +75,10 @@ Verdict judge_stack(const TaskGoal& goal, const WorldState& start, const WorldSt
   const Eigen::Vector3d offset = top.position - base.position;
   const bool above = std::abs(offset.z() - 2 * t.half_size) <= t.stack_vertical_tolerance &&
                      offset.head<2>().norm() <= t.stack_horizontal_tolerance;
-  if (!above) return {false, names + " is not on the " + colour(goal.base) + " cube"};
+  if (!above) {
+    return {false, names + " is not on the " + colour(goal.base) + " cube: " +
+                       placement(offset.head<2>().norm(), offset.z() - 2 * t.half_size)};
+  }
   if (top.touches_gripper || base.touches_gripper) return {false, "the gripper has not let go"};
   if (!resting(top, t)) return {false, names + " is not resting"};
   return {true, names + " rests on the " + colour(goal.base) + " cube"};

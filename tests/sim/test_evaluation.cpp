@@ -220,8 +220,16 @@ std::vector<EpisodeOutcome> fixed_outcomes() {
   const auto add = [&](Task task, const char* c, const char* condition, int successes, int episodes,
                        const char* cause) {
     for (int i = 0; i < episodes; ++i)
-      out.push_back({std::string(task_name(task)) + "-" + c + "-" + std::to_string(i), task, c,
-                     condition, i < successes, i < successes ? "" : cause, 2.0, "v1"});
+      out.push_back({std::string(task_name(task)) + "-" + c + "-" + std::to_string(i),
+                     task,
+                     c,
+                     condition,
+                     i < successes,
+                     i < successes ? "" : cause,
+                     2.0,
+                     "v1",
+                     {},
+                     {}});
   };
   add(Task::Lift, "case1", "no-er", 1, 4, "not_grasped");
   add(Task::Lift, "case1", "er", 3, 4, "not_raised");
@@ -258,7 +266,7 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
   EXPECT_NE(md.find("\nModel version: `v1`\n"), std::string::npos) << md;
 
   std::vector<EpisodeOutcome> with_spec = fixed_outcomes();
-  with_spec.push_back({"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1"});
+  with_spec.push_back({"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1", {}, {}});
   const std::string spec_md = table_markdown(with_spec);
   EXPECT_NE(spec_md.find("| Case 2 with ER | Spec without ER | Spec with ER |"), std::string::npos);
   EXPECT_NE(spec_md.find("| Roll | – | 2/3 (67 %) | – | – | – | 1/1 (100 %) |"), std::string::npos)

@@ -84,7 +84,14 @@ TEST(Stack, FailsWhenHeldBesideTheBaseMovingOrOnTheWrongCube) {
   WorldState beside = start;  // set down next to the base
   beside[CubeColour::Red].position =
       start[CubeColour::Green].position + Eigen::Vector3d(0, 0.05, 0);
-  EXPECT_EQ(judge(kStackRedOnGreen, start, beside).reason, "the red cube is not on the green cube");
+  EXPECT_EQ(judge(kStackRedOnGreen, start, beside).reason,
+            "the red cube is not on the green cube: 5.0 cm beside the base's centre, 4.0 cm below "
+            "its top");
+  WorldState overhanging = stacked;  // on top, but too far out
+  overhanging[CubeColour::Red].position += Eigen::Vector3d(0.02, 0.015, 0.002);
+  EXPECT_EQ(judge(kStackRedOnGreen, start, overhanging).reason,
+            "the red cube is not on the green cube: 2.5 cm beside the base's centre, 0.2 cm above "
+            "its top");
 
   WorldState sliding = stacked;
   sliding[CubeColour::Red].velocity = {0.05, 0, 0};
