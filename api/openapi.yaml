@@ -380,7 +380,7 @@ components:
           required: [source, rule]
           properties:
             source: {type: string, enum: [predicted, client]}
-            rule: {type: string, enum: [named colours, single region, largest regions, no region, client]}
+            rule: {type: string, enum: [named colours, single region, one cube unseen, largest regions, no region, client]}
         timings_ms: {type: object, additionalProperties: {type: number}}
         model_version: {type: string, description: SHA-256 of the model's weights.}
     StatelessRegression:

@@ -74,6 +74,10 @@ demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
 demo_test_share=0
+# 1 prepares the images with each encoder shown only its own cube (slv-train prepare
+# --own-cube-only): a Stack's hidden base then leaves (i-c) empty instead of showing it the carried
+# cube, whose points would meet the base's as if it were stacked (docs/perception.md).
+mask_own_cube_only=0
 joint_epochs=200
 joint_batch=2
 joint_lr=0.001
@@ -126,6 +130,7 @@ if [ "${1:-}" = "--paper" ]; then
   demo_roll=10
   demo_stack=20
   demo_test_share=0
+  mask_own_cube_only=0
   joint_joint_feedback=0
   joint_joint_feedback_reset=0
   joint_slv_per=sequence
@@ -155,7 +160,9 @@ if [ ! -f "$work/corpus/test.txt" ]; then
 fi
 
 stage "prepared dataset ($work/prepared)"
-$train prepare --demonstrations "$work/demonstrations" --out "$work/prepared"
+own_cube_flag=""
+[ "$mask_own_cube_only" = 1 ] && own_cube_flag=--own-cube-only
+$train prepare --demonstrations "$work/demonstrations" --out "$work/prepared" $own_cube_flag
 
 lm_corpus="$work/corpus/train.txt"
 if [ "$lm_text" = wordnet ]; then
@@ -237,7 +244,10 @@ cp -r "$work/joint/bundle" models/default.new
   echo "## Pipeline"
   echo
   echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
-  echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`"
+  echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`, test-range share $demo_test_share"
+  if [ "$mask_own_cube_only" = 1 ]; then
+    echo "- masks: each encoder shown only its own cube (prepare --own-cube-only)"
+  fi
   echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text, pseudo-word share $noise_words"
   echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
   echo

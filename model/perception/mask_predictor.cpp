@@ -36,7 +36,9 @@ double colour_distance(const Region& r, const Srgb8& word) {
 
 namespace {
 
-// One field of the options: its JSON name, where it lives and its valid range.
+constexpr char kOwnCubeOnly[] = "own_cube_only";
+
+// One numeric field of the options: its JSON name, where it lives and its valid range.
 struct OptionField {
   const char* name;
   double lo, hi;
@@ -70,6 +72,7 @@ nlohmann::json mask_options_json(const MaskOptions& o) {
     if (f.region_real) out[f.name] = o.regions.*f.region_real;
     if (f.region_integer) out[f.name] = o.regions.*f.region_integer;
   }
+  if (o.own_cube_only) out[kOwnCubeOnly] = true;
   return out;
 }
 
@@ -79,6 +82,13 @@ MaskOptions parse_mask_options(const nlohmann::json& json) {
   for (const auto& item : json.items()) {
     const std::string& key = item.key();
     const nlohmann::json& value = item.value();
+    if (key == kOwnCubeOnly) {
+      if (!value.is_boolean())
+        throw std::invalid_argument(std::string("mask options: ") + kOwnCubeOnly +
+                                    " must be true or false");
+      o.own_cube_only = value.get<bool>();
+      continue;
+    }
     const auto& fields = option_fields();
     const auto f = std::find_if(fields.begin(), fields.end(),
                                 [&](const OptionField& f) { return key == f.name; });
@@ -106,6 +116,8 @@ const char* mask_rule_name(MaskRule rule) {
       return "named colours";
     case MaskRule::SingleRegion:
       return "single region";
+    case MaskRule::OneCubeUnseen:
+      return "one cube unseen";
     case MaskRule::LargestRegions:
       return "largest regions";
     case MaskRule::NoRegion:
@@ -156,13 +168,24 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
   const auto taken = [&](size_t i) {
     return std::find(chosen.begin(), chosen.end(), i) != chosen.end();
   };
+  std::vector<int> by_word;  // the region the first two colour words took, -1 for none
   for (size_t m = 0; m < p.mentions.size() && chosen.size() < 2; ++m) {
+    int found = -1;
     for (size_t i = 0; i < ranked.size(); ++i) {  // largest first
       if (!taken(i) && distance[i][m] <= o.max_colour_distance) {
         chosen.push_back(i);
+        found = int(i);
         break;
       }
     }
+    if (m < 2) by_word.push_back(found);
+  }
+  // Each encoder its own word's cube or nothing (MaskOptions::own_cube_only).
+  const bool own = o.own_cube_only && by_word.size() == 2;
+  if (own) {
+    chosen.clear();
+    for (int r : by_word)
+      if (r >= 0) chosen.push_back(size_t(r));
   }
   if (p.mentions.empty()) {
     // Regions come largest first.
@@ -181,16 +204,22 @@ MaskPrediction predict_masks(const Image& input, const std::string& instruction,
   const size_t pixels = size_t(o.image_size) * o.image_size;
   p.mask_b.assign(pixels, 0);
   p.mask_c.assign(pixels, 0);
-  if (!chosen.empty()) {
+  if (own) {
+    p.region_b = by_word[0] >= 0 ? 0 : -1;
+    p.region_c = by_word[1] >= 0 ? p.region_b + 1 : -1;
+  } else if (!chosen.empty()) {
     p.region_b = 0;
     p.region_c = chosen.size() > 1 ? 1 : 0;
-    p.mask_b = grown(p.regions[size_t(p.region_b)].region.mask, o.image_size, o.grow);
-    p.mask_c = grown(p.regions[size_t(p.region_c)].region.mask, o.image_size, o.grow);
   }
+  if (p.region_b >= 0)
+    p.mask_b = grown(p.regions[size_t(p.region_b)].region.mask, o.image_size, o.grow);
+  if (p.region_c >= 0)
+    p.mask_c = grown(p.regions[size_t(p.region_c)].region.mask, o.image_size, o.grow);
   p.rule = chosen.empty()       ? MaskRule::NoRegion
            : p.mentions.empty() ? MaskRule::LargestRegions
-           : chosen.size() == 1 ? MaskRule::SingleRegion
-                                : MaskRule::NamedColours;
+           : chosen.size() == 2 ? MaskRule::NamedColours
+           : own                ? MaskRule::OneCubeUnseen
+                                : MaskRule::SingleRegion;
   p.masked_b = apply_mask(p.image, p.mask_b);
   p.masked_c = apply_mask(p.image, p.mask_c);
   return p;

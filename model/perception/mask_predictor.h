@@ -8,7 +8,10 @@
 //      counting half. A word takes the largest region within max_colour_distance of it that an
 //      earlier word has not taken.
 //   2. The first region taken feeds (i-b), the second (i-c); as in the paper, a single region
-//      feeds both ("Lift the red cube" names one cube, so both encoders watch it).
+//      feeds both ("Lift the red cube" names one cube, so both encoders watch it). With
+//      own_cube_only, an instruction that names two colours gives (i-b) the first word's cube and
+//      (i-c) the second's, and a cube that is not seen (the base behind the carried cube) leaves
+//      its encoder's mask empty instead of showing it the other cube.
 //   3. With no colour word that the table knows, the two largest regions are taken instead, and
 //      the prediction says so. With colour words but no region near them (the cube hidden behind
 //      the gripper), both masks are empty and the encoders see a black image.
@@ -35,11 +38,16 @@ struct MaskOptions {
   // names of the other cubes (docs/perception.md).
   double max_colour_distance = 28;
   int grow = 1;  // pixels
+  // Step 2 above. Off, a Stack whose base is hidden shows the carried cube to both encoders, so
+  // their points meet as if the cube were on the base (docs/perception.md).
+  bool own_cube_only = false;
 };
 
 // The options as JSON (the bundle's "mask_predictor" entry and the prepared dataset's stamp),
-// every field written; reading takes any subset of the fields over the defaults and throws
-// std::invalid_argument naming an unknown field, a wrong type or a value out of range.
+// every field written but own_cube_only, which is written only when set, so that the stamps and
+// bundles from before it read as they were; reading takes any subset of the fields over the
+// defaults and throws std::invalid_argument naming an unknown field, a wrong type or a value out
+// of range.
 nlohmann::json mask_options_json(const MaskOptions& options);
 MaskOptions parse_mask_options(const nlohmann::json& json);
 
@@ -47,6 +55,7 @@ MaskOptions parse_mask_options(const nlohmann::json& json);
 enum class MaskRule {
   NamedColours,    // two colour words, two regions
   SingleRegion,    // one region feeds both encoders
+  OneCubeUnseen,   // own_cube_only, two colour words: one cube shown, the other encoder empty
   LargestRegions,  // no colour word known: the largest one or two regions
   NoRegion,        // nothing to show: both masks empty
 };

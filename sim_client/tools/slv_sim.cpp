@@ -219,10 +219,11 @@ struct MasksArgs {
   std::string instruction;
   int scale = 3;
   std::string out = "masks.png";
+  MaskOptions options;
 };
 
 void masks(const MasksArgs& a) {
-  const MaskPrediction p = predict_masks(read_image(a.image), a.instruction);
+  const MaskPrediction p = predict_masks(read_image(a.image), a.instruction, a.options);
   write_png(mask_sheet(p, a.scale, "\"" + a.instruction + "\": " + mask_rule_name(p.rule)), a.out);
   std::cout << "wrote " << a.out << ": rule " << mask_rule_name(p.rule) << "\n";
   for (size_t r = 0; r < p.regions.size(); ++r) {
@@ -349,6 +350,8 @@ int run_cli(int argc, char** argv) {
   m->add_option("--image", masks_args.image, "PNG or JPEG, any size")->required();
   m->add_option("--instruction", masks_args.instruction)->required();
   m->add_option("--scale", masks_args.scale, "pixel size")->check(CLI::Range(1, 16));
+  m->add_flag("--own-cube-only", masks_args.options.own_cube_only,
+              "each encoder only its own cube (MaskOptions::own_cube_only)");
   m->add_option("--out", masks_args.out, "PNG file");
 
   TraceOptions trace_options;

@@ -1,9 +1,11 @@
-// libFuzzer target for the bundle's config.json reader. Rejecting an input with BundleError is the
-// expected outcome for garbage, with a message that is valid UTF-8; any other exception, crash or
-// sanitizer report is a bug.
+// libFuzzer target for the bundle's config.json reader and the mask options inside it, which the
+// server reads when it loads the bundle. Rejecting an input with BundleError (the config) or
+// std::invalid_argument (the mask options) is the expected outcome for garbage, with a message
+// that is valid UTF-8; any other exception, crash or sanitizer report is a bug.
 #include <string>
 
 #include "bundle/bundle.h"
+#include "perception/mask_predictor.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   slv::BundleConfig config;
@@ -19,6 +21,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const nlohmann::json doc = slv::config_to_json(config.info, config.weights);
   if (slv::config_to_json(slv::config_from_json(doc.dump()).info, config.weights) != doc) {
     __builtin_trap();
+  }
+  // Mask options that read must write back to the same options.
+  try {
+    const nlohmann::json masks =
+        slv::mask_options_json(slv::parse_mask_options(config.info.mask_predictor));
+    if (slv::mask_options_json(slv::parse_mask_options(masks)) != masks) __builtin_trap();
+  } catch (const std::invalid_argument& e) {
+    (void)nlohmann::json(e.what()).dump();
   }
   return 0;
 }

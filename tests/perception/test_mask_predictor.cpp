@@ -1,7 +1,8 @@
 // The mask predictor on drawn scenes: which region feeds which encoder for each kind of
 // instruction (one colour, two colours in order, colour synonyms, no colour word, a colour that
-// is not there), that the table, the robot and shadows are no regions, that touching cubes of
-// two colours stay two regions, and that any image size is accepted.
+// is not there, with and without own_cube_only), that the table, the robot and shadows are no
+// regions, that touching cubes of two colours stay two regions, and that any image size is
+// accepted.
 #include <gtest/gtest.h>
 
 #include "perception/mask_predictor.h"
@@ -93,6 +94,49 @@ TEST(MaskPredictor, AColourThatIsNotThereShowsNothing) {
   EXPECT_EQ(p.regions.size(), 3u) << "the proposals are still reported";
 }
 
+TEST(MaskPredictor, OwnCubeOnlyLeavesTheEncoderOfAnUnseenCubeEmpty) {
+  const Image image = scene({kRed, kGreen});  // no blue cube in sight
+  const auto empty = [](const std::vector<uint8_t>& mask) {
+    return std::all_of(mask.begin(), mask.end(), [](uint8_t v) { return v == 0; });
+  };
+  MaskOptions own;
+  own.own_cube_only = true;
+
+  // By default the one cube seen feeds both encoders, as for a one-colour instruction.
+  const MaskPrediction shared = predict_masks(image, "Put the red cube on the blue one");
+  EXPECT_EQ(shared.rule, MaskRule::SingleRegion);
+  EXPECT_TRUE(shows(shared.mask_c, kRed));
+  // With own_cube_only the base's encoder sees nothing while the base is not seen ...
+  const MaskPrediction base_unseen = predict_masks(image, "Put the red cube on the blue one", own);
+  EXPECT_EQ(base_unseen.rule, MaskRule::OneCubeUnseen);
+  EXPECT_STREQ(mask_rule_name(base_unseen.rule), "one cube unseen");
+  EXPECT_TRUE(shows(base_unseen.mask_b, kRed));
+  EXPECT_EQ(base_unseen.region_b, 0);
+  EXPECT_EQ(base_unseen.region_c, -1);
+  EXPECT_TRUE(empty(base_unseen.mask_c));
+  EXPECT_TRUE(std::all_of(base_unseen.masked_c.rgb.begin(), base_unseen.masked_c.rgb.end(),
+                          [](uint8_t v) { return v == 0; }));
+  // ... and the moved cube's while it is not: the base stays with (i-c), where the default
+  // moves it to (i-b).
+  EXPECT_TRUE(shows(predict_masks(image, "Put the blue cube on the red one").mask_b, kRed));
+  const MaskPrediction cube_unseen = predict_masks(image, "Put the blue cube on the red one", own);
+  EXPECT_EQ(cube_unseen.rule, MaskRule::OneCubeUnseen);
+  EXPECT_EQ(cube_unseen.region_b, -1);
+  EXPECT_EQ(cube_unseen.region_c, 0);
+  EXPECT_TRUE(empty(cube_unseen.mask_b));
+  EXPECT_TRUE(shows(cube_unseen.mask_c, kRed));
+  // Both seen, or one colour named: as without the option.
+  const MaskPrediction both = predict_masks(image, "Put the red cube on the green one", own);
+  EXPECT_EQ(both.rule, MaskRule::NamedColours);
+  EXPECT_TRUE(shows(both.mask_b, kRed));
+  EXPECT_TRUE(shows(both.mask_c, kGreen));
+  const MaskPrediction one = predict_masks(image, "Lift the green cube", own);
+  EXPECT_EQ(one.rule, MaskRule::SingleRegion);
+  EXPECT_EQ(one.mask_b, one.mask_c);
+  EXPECT_EQ(predict_masks(image, "Put the blue cube on the orange one", own).rule,
+            MaskRule::NoRegion);
+}
+
 TEST(MaskPredictor, TableRobotAndShadowsAreNoRegions) {
   EXPECT_TRUE(propose_regions(scene({})).empty());
   EXPECT_EQ(predict_masks(scene({}), "Lift the red cube").rule, MaskRule::NoRegion);
@@ -146,6 +190,12 @@ TEST(MaskOptions, RoundTripThroughJsonAndStrictReading) {
   EXPECT_EQ(mask_options_json(back), mask_options_json(o));
   EXPECT_EQ(mask_options_json(parse_mask_options(nlohmann::json::object())),
             mask_options_json(MaskOptions{}));
+  // own_cube_only is written only when set, so options from before it compare equal.
+  EXPECT_FALSE(mask_options_json(o).contains("own_cube_only"));
+  o.own_cube_only = true;
+  EXPECT_EQ(mask_options_json(o)["own_cube_only"], true);
+  EXPECT_TRUE(parse_mask_options(mask_options_json(o)).own_cube_only);
+  EXPECT_FALSE(parse_mask_options({{"own_cube_only", false}}).own_cube_only);
   const auto error = [](const nlohmann::json& j) -> std::string {
     try {
       parse_mask_options(j);
@@ -157,6 +207,7 @@ TEST(MaskOptions, RoundTripThroughJsonAndStrictReading) {
   EXPECT_EQ(error({{"colour", 1}}), "mask options: unknown field \"colour\"");
   EXPECT_EQ(error({{"grow", 1.5}}), "mask options: grow must be an integer");
   EXPECT_EQ(error({{"min_value", "high"}}), "mask options: min_value must be a number");
+  EXPECT_EQ(error({{"own_cube_only", 1}}), "mask options: own_cube_only must be true or false");
   EXPECT_NE(error({{"image_size", 4}}).find("image_size must lie in"), std::string::npos);
   EXPECT_NE(error({{"min_saturation", 1.5}}).find("must lie in"), std::string::npos);
   EXPECT_EQ(error(nlohmann::json::array()), "mask options must be a JSON object");

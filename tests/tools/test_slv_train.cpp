@@ -83,8 +83,8 @@ class SlvTrain : public testing::Test {
     std::ofstream(dir_ / "test.txt") << "Raise the green cube\nTip over the blue block\n";
     write_dataset((dir_ / "data").string(), data);
     // As `prepare` leaves it, with mask options that are not the defaults.
-    std::ofstream(dir_ / "data/prepared_from.json")
-        << R"({"demonstrations_content_sha256": "x", "mask_options": {"grow": 2},
+    std::ofstream(dir_ / "data/prepared_from.json") << R"({"demonstrations_content_sha256": "x",
+               "mask_options": {"grow": 2, "own_cube_only": true},
                "normalisation": {"joint_min": [-3, -2, -3, -3, -3, 0, -3, 0],
                                  "joint_max": [3, 2, 3, 0, 3, 3.5, 3, 0.04]}})";
     ASSERT_EQ(run("--threads 1 tokenizer --corpus corpus.txt --vocab 300"), 0) << err_;
@@ -144,6 +144,7 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   const json masks = json::parse(read(dir_ / "joint/bundle/config.json"))["mask_predictor"];
   EXPECT_EQ(masks["grow"], 2);
   EXPECT_EQ(masks["image_size"], 64);
+  EXPECT_EQ(masks["own_cube_only"], true);
   // The joints are normalised in serving as the data was.
   const json n = json::parse(read(dir_ / "joint/bundle/config.json"))["normalisation"];
   EXPECT_EQ(n["joint_min"], json::parse("[-3, -2, -3, -3, -3, 0, -3, 0]"));
