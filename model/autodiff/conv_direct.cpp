@@ -1,6 +1,8 @@
 #include "autodiff/conv_direct.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <utility>
 
 #include "autodiff/simd.h"
 
@@ -84,7 +86,92 @@ BlockKernel kernel_for(int count, bool single_row) {
   return (single_row ? single : full)[count - 1];
 }
 
+// The weight gradient's register block: `Count` output channels from `o0` by the K taps of
+// kernel row `a` of source channel `c`, each tap's sum one vector over the columns. Columns run in
+// whole vectors from the left; a last, partial vector ends at the right edge and is masked to the
+// columns no earlier vector took.
+template <int K, int Count>
+void weight_block(const float* grad, const float* src, Index channels, Index height, Index width,
+                  Index o0, float* out) {
+  const Index oh = height - K + 1, ow = width - K + 1, plane = oh * ow, taps = channels * K * K;
+  const Index whole = ow / kVecWidth * kVecWidth, tail = ow - kVecWidth;
+  Vec keep;  // 1 in the partial vector's columns past the whole vectors, else 0
+  for (int l = 0; l < kVecWidth; ++l) keep[l] = tail + l >= whole ? 1.0f : 0.0f;
+  for (Index c = 0; c < channels; ++c) {
+    for (Index a = 0; a < K; ++a) {
+      Vec sum[Count][K] = {};
+      const auto columns = [&](const float* x, const float* g, Index j, bool masked) {
+        Vec xv[K];
+        for (int b = 0; b < K; ++b) xv[b] = load(x + j + b);
+        for (int o = 0; o < Count; ++o) {
+          Vec gv = load(g + o * plane + j);
+          if (masked) gv *= keep;
+          for (int b = 0; b < K; ++b) sum[o][b] += gv * xv[b];
+        }
+      };
+      for (Index i = 0; i < oh; ++i) {
+        const float* x = src + (c * height + i + a) * width;
+        const float* g = grad + o0 * plane + i * ow;
+        for (Index j = 0; j < whole; j += kVecWidth) columns(x, g, j, false);
+        if (whole < ow) columns(x, g, tail, true);
+      }
+      for (int o = 0; o < Count; ++o)
+        for (int b = 0; b < K; ++b)
+          out[(o0 + o) * taps + (c * K + a) * K + b] += horizontal_sum(sum[o][b]);
+    }
+  }
+}
+
+// Channels per weight-gradient block: Count x K accumulators, K source vectors and one gradient
+// vector within the vector registers, at most 8.
+constexpr int weight_count_for(int k) {
+  return std::clamp((kVecRegisters - k - 1) / k, 1, int(kChannelBlock));
+}
+
+using WeightKernel = void (*)(const float*, const float*, Index, Index, Index, Index, float*);
+
+template <int K, int... Counts>
+WeightKernel weight_kernel_for(int count, std::integer_sequence<int, Counts...>) {
+  static constexpr WeightKernel kernels[] = {weight_block<K, Counts + 1>...};
+  return kernels[count - 1];
+}
+
+template <int K>
+void weight_gradient(const float* grad, const float* src, Index out_channels, Index channels,
+                     Index height, Index width, float* out) {
+  constexpr int most = weight_count_for(K);
+  const Index blocks = (out_channels + most - 1) / most;
+  for (Index block = 0; block < blocks; ++block) {
+    // As even as possible, as the forward's blocks.
+    const Index first = out_channels * block / blocks, last = out_channels * (block + 1) / blocks;
+    weight_kernel_for<K>(int(last - first), std::make_integer_sequence<int, most>{})(
+        grad, src, channels, height, width, first, out);
+  }
+}
+
 }  // namespace
+
+bool weight_gradient_applies(Index out_width, Index kernel) {
+  return out_width >= kVecWidth && kernel >= 1 && kernel <= 5;
+}
+
+void accumulate_weight_gradient(const float* grad, const float* src, Index out_channels,
+                                Index channels, Index height, Index width, Index kernel,
+                                float* out) {
+  switch (kernel) {
+    case 1:
+      return weight_gradient<1>(grad, src, out_channels, channels, height, width, out);
+    case 2:
+      return weight_gradient<2>(grad, src, out_channels, channels, height, width, out);
+    case 3:
+      return weight_gradient<3>(grad, src, out_channels, channels, height, width, out);
+    case 4:
+      return weight_gradient<4>(grad, src, out_channels, channels, height, width, out);
+    case 5:
+      return weight_gradient<5>(grad, src, out_channels, channels, height, width, out);
+  }
+  throw std::logic_error("accumulate_weight_gradient: no kernel for this size");
+}
 
 DirectConv::DirectConv(const float* weight, Index out_channels, Index channels, Index kernel)
     : out_channels_(out_channels),

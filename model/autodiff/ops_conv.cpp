@@ -13,7 +13,9 @@
 // a handful (measured: 31 vs 115 GFLOP/s), so ScatterConv picks col2im when
 // the source has more channels than the destination, the full form otherwise.
 // Working per image keeps the column buffer in cache; images run in parallel
-// over the OpenMP threads, each GEMM on one thread.
+// over the OpenMP threads, each GEMM on one thread. Where the output rows are at
+// least one vector wide, the gather and both weight gradients run in the direct
+// kernels of conv_direct.h instead, without im2col.
 #include <omp.h>
 
 #include <algorithm>
@@ -27,10 +29,12 @@
 namespace slv::ops {
 namespace {
 
+using detail::accumulate_weight_gradient;
 using detail::DirectConv;
 using detail::make_output;
 using detail::record_backward;
 using detail::should_record;
+using detail::weight_gradient_applies;
 
 // A k x k window sliding over a [channels, height, width] image padded by `pad`.
 struct Window {
@@ -245,8 +249,12 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
       for_each_image(batch, cout, valid.col_rows(), need_w ? &gw : nullptr,
                      [&](Index b, RowMatrix* gw_part, Scratch& s) {
                        const float* gyb = gy.ptr() + b * out_image;
-                       if (gw_part) {
-                         im2col(x.value().ptr() + b * valid.image_size(), valid, s.cols);
+                       const float* xb = x.value().ptr() + b * valid.image_size();
+                       if (gw_part && weight_gradient_applies(ow, valid.kernel)) {
+                         accumulate_weight_gradient(gyb, xb, cout, valid.channels, valid.height,
+                                                    valid.width, valid.kernel, gw_part->data());
+                       } else if (gw_part) {
+                         im2col(xb, valid, s.cols);
                          gw_part->noalias() +=
                              ConstMatrixView(gyb, cout, oh * ow) * s.cols.transpose();
                        }
@@ -295,11 +303,15 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
       for_each_image(batch, cin, valid.col_rows(), need_w ? &gw : nullptr,
                      [&](Index b, RowMatrix* gw_part, Scratch& s) {
                        const float* gyb = gy.ptr() + b * out_image;
-                       if (gw_part || !direct) im2col(gyb, valid, s.cols);
-                       if (gw_part)
+                       const float* xb = x.value().ptr() + b * cin * pixels;
+                       const bool direct_w = gw_part && weight_gradient_applies(x.shape()[3], k);
+                       if ((gw_part && !direct_w) || !direct) im2col(gyb, valid, s.cols);
+                       if (direct_w) {
+                         accumulate_weight_gradient(xb, gyb, cin, cout, oh, ow, k, gw_part->data());
+                       } else if (gw_part) {
                          gw_part->noalias() +=
-                             ConstMatrixView(x.value().ptr() + b * cin * pixels, cin, pixels) *
-                             s.cols.transpose();
+                             ConstMatrixView(xb, cin, pixels) * s.cols.transpose();
+                       }
                        if (direct) {
                          direct->apply(gyb, oh, ow, gx + b * cin * pixels, true);
                        } else if (gx) {

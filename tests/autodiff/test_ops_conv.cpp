@@ -26,10 +26,15 @@ const ConvCase kConvCases[] = {
     // is computed: 11 channels = blocks of 5 and 6, an odd row count leaves a
     // single row, 18, 19 or 21 columns end with an overlapping column block at
     // either width, and fewer output than input channels (the last case) make
-    // conv2d's input gradient a full convolution over a padded copy.
+    // conv2d's input gradient a full convolution over a padded copy. Both weight
+    // gradients take the direct kernel too, in blocks of output channels by one
+    // kernel row; a 1x1 and a 5x5 kernel cover its smallest and largest sizes,
+    // one row exactly a vector wide at AVX-512's 16 columns.
     {2, 2, 11, 5, 21, 3},
     {2, 3, 9, 4, 22, 2},
     {2, 5, 2, 4, 20, 3},
+    {2, 4, 3, 3, 17, 1},
+    {2, 2, 3, 7, 20, 5},
 };
 
 std::string describe(const ConvCase& c) {
