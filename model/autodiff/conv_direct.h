@@ -35,8 +35,8 @@ class DirectConv {
 // with grad [out_channels, height - k + 1, width - k + 1], src [channels, height, width] and out
 // row-major [out_channels, channels * k * k]. Blocks of output channels by the k taps of one
 // kernel row accumulate one vector of columns each over the whole image, then sum across the
-// vector: the im2col copy and the GEMM (whose packing of the gradient took a third of its time)
-// are gone. Applies to k from 1 to 5 and output rows at least one vector wide.
+// vector: the im2col copy and the GEMM (whose packing of the gradient took a quarter of its
+// time) are gone. Applies to k from 1 to 5 and output rows at least one vector wide.
 bool weight_gradient_applies(Index out_width, Index kernel);
 void accumulate_weight_gradient(const float* grad, const float* src, Index out_channels,
                                 Index channels, Index height, Index width, Index kernel,

@@ -14,8 +14,8 @@
 // the source has more channels than the destination, the full form otherwise.
 // Working per image keeps the column buffer in cache; images run in parallel
 // over the OpenMP threads, each GEMM on one thread. Where the output rows are at
-// least one vector wide, the gather and both weight gradients run in the direct
-// kernels of conv_direct.h instead, without im2col.
+// least one vector wide, the gather and (for kernels up to 5 x 5) both weight
+// gradients run in the direct kernels of conv_direct.h instead, without im2col.
 #include <omp.h>
 
 #include <algorithm>
@@ -305,7 +305,7 @@ Var conv_transpose2d(const Var& x, const Var& weight, const Var& bias) {
                        const float* gyb = gy.ptr() + b * out_image;
                        const float* xb = x.value().ptr() + b * cin * pixels;
                        const bool direct_w = gw_part && weight_gradient_applies(x.shape()[3], k);
-                       if ((gw_part && !direct_w) || !direct) im2col(gyb, valid, s.cols);
+                       if ((gw_part && !direct_w) || (gx && !direct)) im2col(gyb, valid, s.cols);
                        if (direct_w) {
                          accumulate_weight_gradient(xb, gyb, cin, cout, oh, ow, k, gw_part->data());
                        } else if (gw_part) {

@@ -9,9 +9,10 @@
 //      earlier word has not taken.
 //   2. The first region taken feeds (i-b), the second (i-c); as in the paper, a single region
 //      feeds both ("Lift the red cube" names one cube, so both encoders watch it). With
-//      own_cube_only, an instruction that names two colours gives (i-b) the first word's cube and
+//      own_cube_only, an instruction with two colour words gives (i-b) the first word's cube and
 //      (i-c) the second's, and a cube that is not seen (the base behind the carried cube) leaves
-//      its encoder's mask empty instead of showing it the other cube.
+//      its encoder's mask empty instead of showing it the other cube. The words are counted, not
+//      the colours: "the red cube, the red one" asks for two red cubes.
 //   3. With no colour word that the table knows, the two largest regions are taken instead, and
 //      the prediction says so. With colour words but no region near them (the cube hidden behind
 //      the gripper), both masks are empty and the encoders see a black image.

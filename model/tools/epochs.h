@@ -1,5 +1,6 @@
-// The epoch loop shared by slv-train's `lm` and `joint`: resume from a checkpoint, run the
-// remaining epochs with progress and log, checkpoint on a schedule.
+// What slv-train's `lm` and `joint` share: the files of a run's folder, the --threads and --seed
+// settings, and the epoch loop (resume from a checkpoint, run the remaining epochs with progress
+// and log, checkpoint on a schedule).
 #pragma once
 
 #include <algorithm>

@@ -5,8 +5,9 @@
 //              (both in tools/data_commands.cpp)
 //   tokenizer  train the byte-level BPE vocabulary on text files
 //   lm         pretrain the RWKV on text files (it is frozen afterwards)
-//   joint      train SATrRNN, the SLV connectors and one SLV per sequence on a prepared dataset,
-//              then write the model bundle (tools/joint_command.cpp)
+//   joint      train SATrRNN, the SLV connectors and the SLVs (one per sequence or per
+//              instruction) on a prepared dataset, then write the model bundle
+//              (tools/joint_command.cpp)
 //   info       list a model's parameters
 //
 // Every failure ends with a one-line message on stderr and exit code 1.

@@ -28,13 +28,15 @@ const ConvCase kConvCases[] = {
     // either width, and fewer output than input channels (the last case) make
     // conv2d's input gradient a full convolution over a padded copy. Both weight
     // gradients take the direct kernel too, in blocks of output channels by one
-    // kernel row; a 1x1 and a 5x5 kernel cover its smallest and largest sizes,
-    // one row exactly a vector wide at AVX-512's 16 columns.
+    // kernel row, for each kernel size from 1 to 5, with and without a last,
+    // partial vector of columns at each vector width.
     {2, 2, 11, 5, 21, 3},
     {2, 3, 9, 4, 22, 2},
     {2, 5, 2, 4, 20, 3},
     {2, 4, 3, 3, 17, 1},
+    {2, 2, 7, 4, 20, 4},
     {2, 2, 3, 7, 20, 5},
+    {2, 2, 3, 6, 21, 5},
 };
 
 std::string describe(const ConvCase& c) {
