@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
   prepare->add_option("--out", prepare_args.out, "Prepared dataset folder");
   prepare->add_flag("--force", prepare_args.force, "Prepare again even if OUT is up to date");
   prepare->add_flag("--own-cube-only", prepare_args.masks.own_cube_only,
-                    "For instructions naming two colours, show each encoder only its own cube: "
+                    "For instructions with two colour words, show each encoder only its own cube: "
                     "a cube not seen leaves its mask empty (the bundle keeps the choice)");
 
   TokenizerArgs tok;

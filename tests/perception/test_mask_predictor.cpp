@@ -114,8 +114,7 @@ TEST(MaskPredictor, OwnCubeOnlyLeavesTheEncoderOfAnUnseenCubeEmpty) {
   EXPECT_EQ(base_unseen.region_b, 0);
   EXPECT_EQ(base_unseen.region_c, -1);
   EXPECT_TRUE(empty(base_unseen.mask_c));
-  EXPECT_TRUE(std::all_of(base_unseen.masked_c.rgb.begin(), base_unseen.masked_c.rgb.end(),
-                          [](uint8_t v) { return v == 0; }));
+  EXPECT_TRUE(empty(base_unseen.masked_c.rgb));
   // ... and the moved cube's while it is not: the base stays with (i-c), where the default
   // moves it to (i-b).
   EXPECT_TRUE(shows(predict_masks(image, "Put the blue cube on the red one").mask_b, kRed));
