@@ -38,6 +38,7 @@ add_library(slv_model
   bundle/config_json.cpp
   bundle/bundle.cpp
   train/trainer.cpp
+  train/replicas.cpp
   train/length_batches.cpp
   train/lm_trainer.cpp
   train/training_state.cpp

@@ -38,7 +38,7 @@ slv_add_test(test_paraphrase text/test_paraphrase.cpp text/test_instruction_read
 target_compile_definitions(test_tokenizer PRIVATE SLV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/text/fixtures")
 slv_add_test(test_rwkv rwkv/test_rwkv.cpp)
 slv_add_test(test_joint_model slv/test_joint_model.cpp slv/test_error_regression.cpp)
-slv_add_test(test_trainer train/test_trainer.cpp train/test_lm_trainer.cpp)
+slv_add_test(test_trainer train/test_trainer.cpp train/test_replicas.cpp train/test_lm_trainer.cpp)
 slv_add_test(test_dataset train/test_dataset.cpp train/test_demonstrations.cpp)
 slv_add_test(test_slv_train tools/test_slv_train.cpp)
 target_compile_definitions(test_slv_train PRIVATE SLV_TRAIN_EXE="$<TARGET_FILE:slv-train>"

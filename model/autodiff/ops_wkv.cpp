@@ -52,7 +52,8 @@ WkvResult wkv(const Var& w, const Var& u, const Var& k, const Var& v, const Var&
   const ArrayXf& wv = w.value().data;
   const ArrayXf& uv = u.value().data;
   const Index plane = steps * channels;
-#pragma omp parallel for num_threads(static_cast <int>(std::min <Index>(num_threads(), batch)))
+  const int threads = static_cast<int>(std::min<Index>(num_threads(), batch));
+#pragma omp parallel for num_threads(threads) if (threads > 1)
   for (Index b = 0; b < batch; ++b) {
     ArrayXf aa = ArrayXf::Zero(channels), bb = ArrayXf::Zero(channels);
     ArrayXf pp = ArrayXf::Constant(channels, kWkvEmptyLogScale);

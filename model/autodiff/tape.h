@@ -115,7 +115,8 @@ class Parameter {
   Var var_;
 };
 
-// Threads used by GEMMs (Eigen) and by the ops' own parallel loops (OpenMP).
+// Threads used by GEMMs (Eigen) and by the ops' own parallel loops (OpenMP); num_threads() is 1
+// inside a parallel region, where Eigen's GEMMs also run on the calling thread.
 void set_num_threads(int threads);
 int num_threads();
 

@@ -113,11 +113,15 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   l.point = ops::mse(next_points, frames(points, 1, steps - 1), &point_mask);
   l.image = ops::mse(next_image, frames(images, 1, steps - 1), &image_mask);
   l.language = language_loss(batch.instructions, slv);
-  const LossWeights& w = config_.weights;
-  l.total = ops::add(
-      ops::add(ops::scale(l.joint, w.joint), ops::scale(ops::add(l.image, l.point), w.sensory)),
-      ops::scale(l.language, w.language));
+  l.total = total_loss(l);
   return l;
+}
+
+Var JointModel::total_loss(const Losses& l, float frame_share, float token_share) const {
+  const LossWeights& w = config_.weights;
+  return ops::add(ops::add(ops::scale(l.joint, w.joint * frame_share),
+                           ops::scale(ops::add(l.image, l.point), w.sensory * frame_share)),
+                  ops::scale(l.language, w.language * token_share));
 }
 
 StepOutput JointModel::step(const Var& image, const Var& mask_b, const Var& mask_c,

@@ -9,8 +9,9 @@
 
 namespace slv {
 
-// One epoch's batches of item indices. A batch is padded to its longest item, so batches of
-// similar lengths waste less: the items are ordered by length plus uniform noise of up to
+// One epoch's batches of item indices. A language model's batch is padded to its longest item,
+// and a joint training's sequences run side by side on the threads, so batches of similar
+// lengths waste less: the items are ordered by length plus uniform noise of up to
 // `jitter` either way (which varies who shares a batch from one epoch to the next), cut into
 // batches of `batch_size`, and the batches shuffled. On the 40 demonstrations (58-129 frames,
 // batch 8) a jitter of 10 adds 10 % padding frames where random batches add 32 %.

@@ -6,32 +6,16 @@
 #include <map>
 #include <stdexcept>
 
+#include "train/replicas.h"
 #include "train/training_state.h"
 
 namespace slv {
 namespace {
 
-// Freezes the RWKV and lists what trains: the model's other weights, then the SLVs.
-std::vector<Parameter*> joint_training_parameters(ParameterStore& store, Parameter* slvs) {
-  store.set_frozen("rwkv.", true);
-  std::vector<Parameter*> out;
-  for (Parameter* p : store.all()) {
-    if (!p->frozen()) out.push_back(p);
-  }
-  out.push_back(slvs);
-  return out;
-}
-
 void add_noise(Tensor& t, float stddev, Rng& rng) {
   if (stddev <= 0) return;
   std::normal_distribution<float> noise(0.0f, stddev);
   for (Index i = 0; i < t.numel(); ++i) t.data[i] += noise(rng);
-}
-
-// Copies sequence `from` [T, rest...] into row `row` of a [B, T_max, rest...] tensor.
-void place(const Tensor& from, Tensor& into, Index row) {
-  const Index per_row = into.numel() / into.shape[0];
-  into.data.segment(row * per_row, from.numel()) = from.data;
 }
 
 // Each sequence's own row when none are given; otherwise checked to number the rows densely.
@@ -77,8 +61,10 @@ Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOpt
       optimiser_(trained_, RAdamOptions{options.learning_rate}),
       rng_(options.seed) {
   if (data_.empty()) throw std::invalid_argument("no training sequences");
-  optimiser_.set_lr_scale(trained_.size() - 1, options.slv_learning_rate_scale);
   if (options.batch_size < 1) throw std::invalid_argument("batch size must be at least 1");
+  replicas_ = std::make_unique<ModelReplicas>(
+      model_, slvs_, std::min<size_t>(size_t(options.batch_size), data_.size()));
+  optimiser_.set_lr_scale(trained_.size() - 1, options.slv_learning_rate_scale);
   for (const TrainingSequence& s : data_) {
     if (s.instructions.empty())
       throw std::invalid_argument("a training sequence has no instruction");
@@ -87,40 +73,25 @@ Trainer::Trainer(JointModel& model, std::vector<TrainingSequence> data, TrainOpt
   }
 }
 
-SequenceBatch Trainer::make_batch(const std::vector<size_t>& members, Var* slv_rows) {
-  const Index b = static_cast<Index>(members.size());
-  Index steps = 0;
-  for (size_t m : members) steps = std::max(steps, data_[m].images.shape[0]);
-  const Shape& frame = data_[members[0]].images.shape;
-  const Shape images{b, steps, frame[1], frame[2], frame[3]};
-  SequenceBatch batch{Tensor(images),
-                      Tensor(images),
-                      Tensor(images),
-                      Tensor({b, steps, data_[members[0]].joints.shape[1]}),
-                      Tensor(),
-                      Tensor(),
-                      {},
-                      {}};
-  std::vector<int> rows;
-  for (Index i = 0; i < b; ++i) {
-    const TrainingSequence& s = data_[members[i]];
-    place(s.images, batch.images, i);
-    place(s.masks_b, batch.masks_b, i);
-    place(s.masks_c, batch.masks_c, i);
-    place(s.joints, batch.joints, i);
-    batch.lengths.push_back(s.images.shape[0]);
-    std::uniform_int_distribution<size_t> pick(0, s.instructions.size() - 1);
-    batch.instructions.push_back(s.instructions[pick(rng_)]);
-    rows.push_back(static_cast<int>(slv_rows_[members[i]]));
-  }
-  batch.input_images = batch.images;
-  batch.input_joints = batch.joints;
-  add_noise(batch.input_images, options_.image_noise, rng_);
-  add_noise(batch.input_joints, options_.joint_noise, rng_);
-  batch.joint_feedback = options_.joint_feedback;
-  batch.joint_feedback_reset = options_.joint_feedback_reset;
-  *slv_rows = ops::embedding(slvs_.var(), rows);
-  return batch;
+SequenceBatch Trainer::make_part(size_t member) {
+  const TrainingSequence& s = data_[member];
+  const auto one = [](const Tensor& t) {
+    Shape shape{1};
+    shape.insert(shape.end(), t.shape.begin(), t.shape.end());
+    return Tensor(shape, t.data);
+  };
+  SequenceBatch part{
+      one(s.images), one(s.masks_b), one(s.masks_c), one(s.joints), Tensor(), Tensor(), {}, {}};
+  part.lengths.push_back(s.images.shape[0]);
+  std::uniform_int_distribution<size_t> pick(0, s.instructions.size() - 1);
+  part.instructions.push_back(s.instructions[pick(rng_)]);
+  part.input_images = part.images;
+  part.input_joints = part.joints;
+  add_noise(part.input_images, options_.image_noise, rng_);
+  add_noise(part.input_joints, options_.joint_noise, rng_);
+  part.joint_feedback = options_.joint_feedback;
+  part.joint_feedback_reset = options_.joint_feedback_reset;
+  return part;
 }
 
 Tensor Trainer::sequence_slvs() const {
@@ -145,22 +116,21 @@ EpochStats Trainer::run_epoch() {
   for (const TrainingSequence& s : data_) lengths.push_back(s.images.shape[0]);
   for (const std::vector<size_t>& members :
        length_grouped_batches(lengths, options_.batch_size, options_.length_jitter, rng_)) {
-    Tape tape;
-    Losses l;
-    {
-      Recording on(tape);
-      Var slv_rows;
-      const SequenceBatch batch = make_batch(members, &slv_rows);
-      l = model_.losses(batch, slv_rows);
+    // Each sequence is a part of its own, on its own copy of the model.
+    std::vector<SequenceBatch> parts;
+    std::vector<int> rows;
+    for (size_t m : members) {
+      parts.push_back(make_part(m));
+      rows.push_back(int(slv_rows_[m]));
     }
-    tape.backward(l.total);
+    const LossValues l = replicas_->backward(parts, rows);
     optimiser_.step();
     optimiser_.zero_grad();
-    stats.total += l.total.value().data[0];
-    stats.joint += l.joint.value().data[0];
-    stats.image += l.image.value().data[0];
-    stats.point += l.point.value().data[0];
-    stats.language += l.language.value().data[0];
+    stats.total += l.total;
+    stats.joint += l.joint;
+    stats.image += l.image;
+    stats.point += l.point;
+    stats.language += l.language;
     ++stats.batches;
   }
   for (double* v : {&stats.total, &stats.joint, &stats.image, &stats.point, &stats.language})

@@ -1,17 +1,20 @@
 // Joint training (§4.5): SATrRNN, the SLV connectors and one SLV per training
 // sequence (or one shared by the sequences of an instruction) learn together with RAdam while the
 // RWKV stays frozen. Every step draws a paraphrase of each sequence's instruction and adds Gaussian
-// noise to the input images and joints (targets stay clean); full BPTT over each sequence,
-// sequences batched and padded with masks.
+// noise to the input images and joints (targets stay clean); full BPTT over each sequence. The
+// sequences of a batch run at once, each on its own copy of the model (train/replicas.h), and
+// their gradients are summed as the batch's would be.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "optim/radam.h"
 #include "slv/joint_model.h"
 #include "train/length_batches.h"
+#include "train/replicas.h"
 
 namespace slv {
 
@@ -78,7 +81,8 @@ class Trainer {
   void load_checkpoint(const std::string& path);
 
  private:
-  SequenceBatch make_batch(const std::vector<size_t>& members, Var* slv_rows);
+  // Sequence `member` as a batch of one, with its paraphrase drawn and its inputs' noise added.
+  SequenceBatch make_part(size_t member);
 
   JointModel& model_;
   std::vector<TrainingSequence> data_;
@@ -87,6 +91,7 @@ class Trainer {
   Parameter slvs_;
   std::vector<Parameter*> trained_;  // the model's trainable weights, then the SLVs
   RAdam optimiser_;
+  std::unique_ptr<ModelReplicas> replicas_;  // a copy of the model per sequence of a batch
   Rng rng_;
   int epoch_ = 0;
 };

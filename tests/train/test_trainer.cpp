@@ -1,12 +1,13 @@
 // Joint training: the losses fall, the RWKV stays put, a run resumed from a
 // checkpoint continues exactly as the uninterrupted run (across a learning-rate
-// milestone), the rate drops after the milestone, sequences can share an SLV, and batches group
-// sequences of similar length.
+// milestone), training is the same on one thread and on two, the rate drops after the milestone,
+// sequences can share an SLV, and batches group sequences of similar length.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include "small_models.h"
@@ -95,6 +96,34 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
     EXPECT_TRUE((p->value().data == b.parameters().at(p->name()).value().data).all()) << p->name();
   }
   std::remove(path.c_str());
+}
+
+// The sequences of a batch run on one thread or on two (train/replicas.h) to the same bits. (A
+// batch of one sequence gives its ops the threads, whose sums depend on their number, so every
+// batch here has two.)
+TEST(Trainer, TrainingIsTheSameOnOneThreadAndOnTwo) {
+  TrainOptions options;
+  options.batch_size = 2;
+  options.joint_feedback = 1;
+  Rng data_rng(5);
+  auto data = sliding_squares(data_rng);
+  data.push_back(data[1]);
+  const int threads = num_threads();
+  std::vector<std::map<std::string, Tensor>> weights;
+  std::vector<double> totals;
+  for (int t : {1, 2}) {
+    set_num_threads(t);
+    Rng rng(1);
+    JointModel model(small_joint_config(), rng);
+    Trainer trainer(model, data, options);
+    trainer.run_epoch();
+    totals.push_back(trainer.run_epoch().total);
+    weights.push_back(model.parameters().values());
+  }
+  set_num_threads(threads);
+  EXPECT_EQ(totals[0], totals[1]);
+  for (const auto& [name, w] : weights[0])
+    EXPECT_TRUE((w.data == weights[1].at(name).data).all()) << name;
 }
 
 TEST(Trainer, EpochsAfterTheMilestoneTrainAtTheLowerRate) {
