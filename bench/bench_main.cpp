@@ -6,6 +6,7 @@
 
 int main(int argc, char** argv) {
   slv::retain_freed_memory();
+  slv::share_one_malloc_arena();  // as slv-train, for the training step's parts
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

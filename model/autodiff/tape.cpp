@@ -71,9 +71,9 @@ void retain_freed_memory() {
   // every block comes from the heap, which is then never trimmed.
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, -1);
-  // One arena for all threads. A thread's own arena lives in mapped heaps of at most 64 MB,
-  // and glibc unmaps a heap as soon as it is empty, whatever the trim threshold: a training
-  // step's second thread spent 14 % of its time in the kernel faulting its pages back in.
+}
+
+void share_one_malloc_arena() {
   mallopt(M_ARENA_MAX, 1);
 }
 

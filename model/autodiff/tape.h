@@ -130,4 +130,12 @@ int num_threads();
 // once at start-up.
 void retain_freed_memory();
 
+// Puts every thread's allocations in the one arena that retain_freed_memory keeps. A thread's
+// own arena lives in mapped heaps of at most 64 MB, which glibc unmaps as soon as one is empty,
+// whatever the trim threshold: the joint training's second thread, which allocates a whole
+// sequence's activations, spent 14 % of its time in the kernel faulting pages back in. Not for
+// the server: its many threads allocating at once then wait on the arena's lock (bench_server,
+// 32 clients: 2032 and 1820 steps/s with it, 2130 and 2078 without).
+void share_one_malloc_arena();
+
 }  // namespace slv

@@ -172,6 +172,7 @@ CLI::App* add_schedule(CLI::App* app, Schedule& s) {
 int main(int argc, char** argv) {
   using namespace slv::tools;
   slv::retain_freed_memory();
+  slv::share_one_malloc_arena();  // the joint training's parts allocate on two threads
 
   CLI::App app{
       "Trains the slv model: corpus, prepare -> tokenizer -> lm -> joint; info lists a model's "
