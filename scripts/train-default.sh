@@ -11,7 +11,9 @@
 # (bit-exact), so running the script again after a stop carries on. Work goes to $WORK
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
-# (instructions, the default, or wordnet) is the language model's pretraining text.
+# (instructions, the default, or wordnet) is the language model's pretraining text; DEMO_TEST_SHARE,
+# NOISE_WORDS and MASK_OWN_CUBE_ONLY set the three levers below, for measuring a recipe through the
+# pipeline before it becomes the default (the card records them).
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -56,7 +58,7 @@ lm_width=128
 # Copies of the sentences with made-up words (slv-train lm and joint --noise-words), so that a
 # word the language model has never seen stops steering the regression (model/text/noise_words.h):
 # the share of such copies in the language model's text and among each sequence's sentences.
-noise_words=0
+noise_words=${NOISE_WORDS:-0}
 # Batches of 2 give 20 updates per epoch of 40 demonstrations where 8 gave 5. After 3 epochs the
 # joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1:
 # 0.024), since short batches pad less (docs/training.md). At a constant rate the joint loss of
@@ -74,11 +76,11 @@ demo_roll=30
 demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
-demo_test_share=0
+demo_test_share=${DEMO_TEST_SHARE:-0}
 # 1 prepares the images with each encoder shown only its own cube (slv-train prepare
 # --own-cube-only): a Stack's hidden base then leaves (i-c) empty instead of showing it the carried
 # cube, whose points would meet the base's as if it were stacked (docs/perception.md).
-mask_own_cube_only=0
+mask_own_cube_only=${MASK_OWN_CUBE_ONLY:-0}
 joint_epochs=200
 joint_batch=2
 joint_lr=0.001
@@ -138,6 +140,13 @@ if [ "${1:-}" = "--paper" ]; then
   work=${WORK:-data/pipeline-paper}
 fi
 
+case "$mask_own_cube_only" in
+  0 | 1) ;;
+  *)
+    echo "train-default: MASK_OWN_CUBE_ONLY is 0 or 1, not $mask_own_cube_only" >&2
+    exit 2
+    ;;
+esac
 for tool in $sim build/model/slv-train; do
   if [ ! -x "$tool" ]; then
     echo "train-default: $tool is missing; build first (cmake --build build)" >&2
@@ -152,7 +161,7 @@ stage() { echo "== $*"; }
 stage "demonstrations ($work/demonstrations)"
 if [ ! -f "$work/demonstrations/manifest.json" ]; then
   $sim collect --seed "$seed" --lift $demo_lift --roll $demo_roll --stack $demo_stack \
-    --test-share $demo_test_share --out "$work/demonstrations"
+    --test-share "$demo_test_share" --out "$work/demonstrations"
 fi
 
 stage "paraphrase corpus ($work/corpus)"
@@ -191,7 +200,7 @@ if [ ! -f "$work/lm/rwkv.safetensors" ]; then
   # shellcheck disable=SC2046,SC2086
   $train lm --tokenizer "$work/tokenizer.json" --corpus $lm_corpus $lm_batches \
     --test "$work/corpus/test.txt" --layers $lm_layers --width $lm_width \
-    --noise-words $noise_words --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
+    --noise-words "$noise_words" --epochs $lm_epochs --out "$work/lm" $(resume_flag "$work/lm")
 fi
 
 # Run even when done: resumed at its last epoch it trains nothing and only writes the bundle again,
@@ -204,7 +213,7 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --language-weight $joint_language_weight \
   --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
   --joint-feedback $joint_joint_feedback --joint-feedback-reset $joint_joint_feedback_reset \
-  --slv-per $joint_slv_per --noise-words $noise_words \
+  --slv-per $joint_slv_per --noise-words "$noise_words" \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
   --epochs $joint_epochs --checkpoint-every 10 --out "$work/joint" $(resume_flag "$work/joint")
