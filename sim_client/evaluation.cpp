@@ -37,10 +37,8 @@ bool contains(const std::string& text, const char* part) {
 }
 
 void write_file(const fs::path& path, const std::string& text) {
-  // Written aside and renamed, so that an interrupted evaluation leaves no half file to resume.
-  const fs::path partial = path.string() + ".partial";
-  write_file_bytes(partial.string(), text.data(), text.size());
-  fs::rename(partial, path);
+  // Whole or not at all (write_file_bytes), so an interrupted evaluation leaves no half file.
+  write_file_bytes(path.string(), text.data(), text.size());
 }
 
 // A server's error text can be any bytes (a proxy's page cut at 200 bytes, a decoded

@@ -28,7 +28,7 @@ slv_add_test(test_autodiff
   autodiff/test_composed.cpp
 )
 
-slv_add_test(test_safetensors io/test_safetensors.cpp)
+slv_add_test(test_safetensors io/test_safetensors.cpp io/test_files.cpp)
 slv_add_test(test_sha256 io/test_sha256.cpp)
 slv_add_test(test_clock_text io/test_clock_text.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)

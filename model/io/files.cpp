@@ -1,5 +1,7 @@
 #include "io/files.h"
 
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -13,10 +15,27 @@ std::string read_file_bytes(const std::string& path) {
 }
 
 void write_file_bytes(const std::string& path, const void* data, size_t size) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
-  out.close();
-  if (!out) throw std::runtime_error(path + ": cannot be written");
+  const auto write = [&](const std::string& to) {
+    std::ofstream out(to, std::ios::binary | std::ios::trunc);
+    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+    out.close();
+    return bool(out);
+  };
+  // A device or a pipe (/dev/stdout) is written as it is; it cannot be replaced.
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    if (!write(path)) throw std::runtime_error(path + ": cannot be written");
+    return;
+  }
+  // A file is written aside and renamed over the old one, so that a process killed while
+  // writing (a training's checkpoint, an evaluation's result) leaves the old file or the new
+  // one, never a part of one.
+  const std::string partial = path + ".partial";
+  if (!write(partial) || std::rename(partial.c_str(), path.c_str()) != 0) {
+    std::remove(partial.c_str());
+    throw std::runtime_error(path + ": cannot be written");
+  }
 }
 
 std::string sequence_file_name(size_t i) {

@@ -9,6 +9,8 @@
 #include <set>
 #include <tuple>
 
+#include "io/files.h"
+
 namespace slv {
 namespace {
 
@@ -371,10 +373,11 @@ std::vector<uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& 
 
 namespace {
 void write_file(const std::string& path, const std::vector<uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-  out.close();
-  if (!out) fail("cannot write '" + path + "'");
+  try {
+    write_file_bytes(path, bytes.data(), bytes.size());
+  } catch (const std::runtime_error&) {
+    fail("cannot write '" + path + "'");
+  }
 }
 }  // namespace
 

@@ -155,7 +155,9 @@ TEST(JointModel, TrainingPredictionsEqualStepByStepControlFedAsTheFeedbackAndIts
     closed = model.losses(batch, Var(slv_values)).joint.value().data[0];
     EXPECT_NEAR(closed, control_joint_loss(model, batch, slv_values, f), 1e-6) << f;
     if (f == 0) teacher_forced = closed;
-    if (f > 0) EXPECT_GT(std::abs(closed - teacher_forced), 1e-6) << f;
+    if (f > 0) {
+      EXPECT_GT(std::abs(closed - teacher_forced), 1e-6) << f;
+    }
   }
   // Fully closed, the input joints after the first frame are never read.
   batch.input_joints = batch.joints;
