@@ -134,6 +134,7 @@ if [ "${1:-}" = "--paper" ]; then
   demo_stack=20
   demo_test_share=0
   mask_own_cube_only=0
+  noise_words=0
   joint_joint_feedback=0
   joint_joint_feedback_reset=0
   joint_slv_per=sequence
@@ -154,6 +155,13 @@ for tool in $sim build/model/slv-train; do
   fi
 done
 mkdir -p "$work"
+# The levers shape stages that are skipped once done, so a folder keeps the ones it was made with.
+levers="test-range share $demo_test_share, made-up words $noise_words, own cube only $mask_own_cube_only"
+if [ -f "$work/levers" ] && [ "$(cat "$work/levers")" != "$levers" ]; then
+  echo "train-default: $work was made with $(cat "$work/levers"), not $levers; use another WORK" >&2
+  exit 2
+fi
+echo "$levers" > "$work/levers"
 started=$(date +%s)
 
 stage() { echo "== $*"; }

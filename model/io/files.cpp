@@ -21,9 +21,10 @@ void write_file_bytes(const std::string& path, const void* data, size_t size) {
     out.close();
     return bool(out);
   };
-  // A device or a pipe (/dev/stdout) is written as it is; it cannot be replaced.
+  // A link, a device or a pipe (/dev/stdout) is written as it is: replacing it would cut it off
+  // from what it leads to.
   std::error_code ec;
-  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  const std::filesystem::file_status status = std::filesystem::symlink_status(path, ec);
   if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
     if (!write(path)) throw std::runtime_error(path + ": cannot be written");
     return;

@@ -44,7 +44,8 @@ Var JointModel::language_loss(const std::vector<std::vector<int>>& instructions,
                             framed.targets, token_loss_cap);
 }
 
-Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
+Losses JointModel::losses(const SequenceBatch& batch, const Var& slv, float frame_share,
+                          float token_share) const {
   const SatrrnnConfig& c = config_.satrrnn;
   const Index b = batch.images.shape.at(0), steps = batch.images.shape.at(1), size = c.image_size;
   if (steps < 2) throw std::invalid_argument("training sequences need at least two frames");
@@ -113,15 +114,11 @@ Losses JointModel::losses(const SequenceBatch& batch, const Var& slv) const {
   l.point = ops::mse(next_points, frames(points, 1, steps - 1), &point_mask);
   l.image = ops::mse(next_image, frames(images, 1, steps - 1), &image_mask);
   l.language = language_loss(batch.instructions, slv);
-  l.total = total_loss(l);
-  return l;
-}
-
-Var JointModel::total_loss(const Losses& l, float frame_share, float token_share) const {
   const LossWeights& w = config_.weights;
-  return ops::add(ops::add(ops::scale(l.joint, w.joint * frame_share),
-                           ops::scale(ops::add(l.image, l.point), w.sensory * frame_share)),
-                  ops::scale(l.language, w.language * token_share));
+  l.total = ops::add(ops::add(ops::scale(l.joint, w.joint * frame_share),
+                              ops::scale(ops::add(l.image, l.point), w.sensory * frame_share)),
+                     ops::scale(l.language, w.language * token_share));
+  return l;
 }
 
 StepOutput JointModel::step(const Var& image, const Var& mask_b, const Var& mask_c,

@@ -70,11 +70,11 @@ class JointModel {
 
   // Frames 0..T-2 predict frames 1..T-1 (sarnn.md §2), teacher-forced unless the batch asks for
   // joint feedback, and the RWKV, steered by the SLV, reconstructs each instruction. slv [B, dim].
-  Losses losses(const SequenceBatch& batch, const Var& slv) const;
-  // alpha*joint + beta*(image + point) + gamma*language, the first three terms scaled by
-  // `frame_share` and the last by `token_share`. With shares, a batch split into parts (each
-  // part's share of the batch's target frames and instruction tokens) sums to the whole's total.
-  Var total_loss(const Losses& l, float frame_share = 1, float token_share = 1) const;
+  // With shares, `total` scales the joint, image and point terms by `frame_share` and the
+  // language term by `token_share`: a batch split into parts, each given its share of the
+  // batch's target frames and instruction tokens, then sums to the whole batch's total.
+  Losses losses(const SequenceBatch& batch, const Var& slv, float frame_share = 1,
+                float token_share = 1) const;
   // The language term alone: mean token cross-entropy of the instructions under slv [B, dim],
   // each token's counted at most at `token_loss_cap` (ops::cross_entropy).
   Var language_loss(const std::vector<std::vector<int>>& instructions, const Var& slv,

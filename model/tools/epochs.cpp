@@ -31,9 +31,8 @@ Outcome train_epochs(const Schedule& s, const EpochHooks& hooks) {
     outcome.seconds += seconds;
     progress.epoch(epoch, outcome.last, seconds);
     if (epoch % s.checkpoint_every == 0 || epoch == s.epochs) {
-      // Through a temporary file, so that an interrupted write leaves the previous checkpoint.
-      hooks.save(checkpoint + ".tmp");
-      fs::rename(checkpoint + ".tmp", checkpoint);
+      // Written aside and renamed (write_file_bytes): an interrupted write keeps the last one.
+      hooks.save(checkpoint);
     }
   }
   return outcome;

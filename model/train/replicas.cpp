@@ -6,6 +6,18 @@
 #include <stdexcept>
 
 namespace slv {
+namespace {
+
+// True when two lists hold parameters of the same names and shapes in the same order.
+bool same_parameters(const std::vector<Parameter*>& a, const std::vector<Parameter*>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t j = 0; j < a.size(); ++j) {
+    if (a[j]->name() != b[j]->name() || a[j]->value().shape != b[j]->value().shape) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 std::vector<Parameter*> joint_training_parameters(ParameterStore& store, Parameter* slvs) {
   store.set_frozen("rwkv.", true);
@@ -31,6 +43,10 @@ ModelReplicas::ModelReplicas(JointModel& model, Parameter& slvs, size_t count) {
     trained_.push_back(joint_training_parameters(copy.model->parameters(), copy.slvs));
     all_.push_back(copy.model->parameters().all());
     all_.back().push_back(copy.slvs);
+    // The copies are paired parameter by parameter: a model with parameters of its own (frozen
+    // beyond the RWKV, or added after it was made) would pair them wrongly.
+    if (!same_parameters(all_[0], all_[i]) || !same_parameters(trained_[0], trained_[i]))
+      throw std::invalid_argument("a copy of the model does not have the model's parameters");
   }
 }
 
@@ -76,8 +92,7 @@ LossValues ModelReplicas::backward(const std::vector<SequenceBatch>& parts,
     {
       Recording on(tape);
       const Var slv = ops::embedding(copies_[i].slvs->var(), {slv_rows[i]});
-      losses[i] = copies_[i].model->losses(parts[i], slv);
-      losses[i].total = copies_[i].model->total_loss(losses[i], frame_share, token_share);
+      losses[i] = copies_[i].model->losses(parts[i], slv, frame_share, token_share);
     }
     tape.backward(losses[i].total);
   });
@@ -101,22 +116,27 @@ void ModelReplicas::run(size_t parts, const std::function<void(size_t)>& body) {
   }
   pull(parts);
   std::vector<std::exception_ptr> errors(parts);
+  const auto guarded = [&](size_t i) {
+    try {
+      body(i);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  };
   const int threads = static_cast<int>(std::min<size_t>(num_threads(), parts));
   if (threads <= 1) {
     // No parallel region: a single part keeps the ops' own threads.
-    for (size_t i = 0; i < parts; ++i) body(i);
+    for (size_t i = 0; i < parts; ++i) guarded(i);
   } else {
 #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
-    for (size_t i = 0; i < parts; ++i) {
-      try {
-        body(i);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
+    for (size_t i = 0; i < parts; ++i) guarded(i);
   }
   for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
+    if (!e) continue;
+    for (size_t i = 1; i < parts; ++i) {
+      for (Parameter* p : trained_[i]) p->var().zero_grad();
+    }
+    std::rethrow_exception(e);
   }
   reduce(parts);
 }

@@ -1,5 +1,5 @@
-// Whole-file writes: a file is replaced whole, a pipe is written in place, and a write that fails,
-// before or in the middle, leaves the old file and no partial one.
+// Whole-file writes: a file is replaced whole, a link or a pipe is written in place, and a write
+// that fails, before or in the middle, leaves the old file and no partial one.
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -36,6 +36,17 @@ TEST(WriteFileBytes, ReplacesTheFileWholeAndLeavesNoPartialFile) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
 
+// A link (as /dev/stdout is) is written through, not replaced by a file.
+TEST(WriteFileBytes, WritesThroughALink) {
+  const fs::path dir = fresh_dir("write_file_link");
+  write_file_bytes((dir / "target").string(), "old", 3);
+  fs::create_symlink(dir / "target", dir / "link");
+  write_file_bytes((dir / "link").string(), "new", 3);
+  EXPECT_TRUE(fs::is_symlink(dir / "link"));
+  EXPECT_EQ(read_file_bytes((dir / "target").string()), "new");
+  EXPECT_FALSE(fs::exists(dir / "link.partial"));
+}
+
 // A pipe (as /dev/stdout can be) is written, not replaced by a file.
 TEST(WriteFileBytes, WritesAPipeInPlace) {
   const fs::path fifo = fresh_dir("write_file_fifo") / "out";
@@ -51,7 +62,7 @@ TEST(WriteFileBytes, WritesAPipeInPlace) {
   EXPECT_FALSE(fs::exists(fifo.string() + ".partial"));
 }
 
-TEST(WriteFileBytes, AFailedWriteKeepsTheOldFileAndLeavesNoPartialFile) {
+TEST(WriteFileBytes, WritingOverAFolderOrIntoAMissingOneThrowsAndChangesNothing) {
   const fs::path dir = fresh_dir("write_file_fails");
   // A folder where the file should go.
   const fs::path target = dir / "checkpoint.safetensors";

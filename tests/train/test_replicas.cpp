@@ -1,7 +1,7 @@
 // A batch run as parts on copies of the model: the gradient and the loss terms are the whole
-// batch's (padded, with the joint feedback of the recipe), a second step starts from clean
-// gradients, a training run is the same bit for bit on one thread and on two, and an error in a
-// part reaches the caller.
+// batch's (padded, with the joint feedback of the recipe) on one thread and on two, each step
+// starts from clean gradients, parts must be single sequences, and an error in a part reaches the
+// caller and leaves no gradient behind.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -103,7 +103,11 @@ TEST(ModelReplicas, PartsGiveTheLossAndGradientOfTheWholeBatch) {
 
   ModelReplicas replicas(model, s.slvs, 2);
   const std::vector<SequenceBatch> parts{sequence_of(batch, 0), sequence_of(batch, 1)};
-  for (int step = 0; step < 2; ++step) {  // the second starts from the copies' cleared gradients
+  const int threads = num_threads();
+  // On one thread and on two; each step after the first starts from the copies' cleared
+  // gradients.
+  for (int step = 0; step < 4; ++step) {
+    set_num_threads(1 + step % 2);
     const LossValues got = replicas.backward(parts, {1, 0});
     EXPECT_NEAR(got.total, whole.total.value().data[0], 1e-5);
     EXPECT_NEAR(got.joint, whole.joint.value().data[0], 1e-6);
@@ -113,6 +117,7 @@ TEST(ModelReplicas, PartsGiveTheLossAndGradientOfTheWholeBatch) {
     expect_close(gradients(trained), want);
     for (Parameter* p : trained) p->var().zero_grad();
   }
+  set_num_threads(threads);
 }
 
 TEST(ModelReplicas, RefusePartsOfMoreThanOneSequenceOrMorePartsThanCopies) {
@@ -125,16 +130,27 @@ TEST(ModelReplicas, RefusePartsOfMoreThanOneSequenceOrMorePartsThanCopies) {
   EXPECT_THROW(replicas.backward({sequence_of(batch, 0)}, {0, 1}), std::invalid_argument);
 }
 
-TEST(ModelReplicas, AnErrorInAPartReachesTheCallerOnTwoThreads) {
+// The failing part is the first, so the second finishes its backward on its copy: that gradient
+// must not reach the next step.
+TEST(ModelReplicas, AnErrorInAPartReachesTheCallerOnTwoThreadsAndLeavesNoGradientBehind) {
   TwoSequences s;
+  const std::vector<Parameter*> trained = joint_training_parameters(s.model.parameters(), &s.slvs);
   ModelReplicas replicas(s.model, s.slvs, 2);
-  SequenceBatch& batch = s.batch;
-  batch.instructions[1] = {5, s.c.rwkv.vocab + 7};  // a token outside the vocabulary
+  const std::vector<SequenceBatch> parts{sequence_of(s.batch, 0), sequence_of(s.batch, 1)};
+  std::vector<SequenceBatch> failing = parts;
+  failing[0].instructions[0] = {5, s.c.rwkv.vocab + 7};  // a token outside the vocabulary
   const int threads = num_threads();
   set_num_threads(2);
-  EXPECT_THROW(replicas.backward({sequence_of(batch, 0), sequence_of(batch, 1)}, {0, 1}),
-               std::invalid_argument);
+  replicas.backward(parts, {0, 1});
+  const std::map<std::string, Tensor> want = gradients(trained);
+  for (Parameter* p : trained) p->var().zero_grad();
+  EXPECT_THROW(replicas.backward(failing, {0, 1}), std::invalid_argument);
+  for (Parameter* p : trained) p->var().zero_grad();  // the optimiser's zero_grad after a step
+  replicas.backward(parts, {0, 1});
   set_num_threads(threads);
+  const std::map<std::string, Tensor> got = gradients(trained);
+  ASSERT_EQ(got.size(), want.size());
+  for (const auto& [name, w] : want) EXPECT_TRUE((got.at(name).data == w.data).all()) << name;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // milestone), training is the same on one thread and on two, the rate drops after the milestone,
 // sequences can share an SLV, and batches group sequences of similar length.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -102,12 +103,19 @@ TEST(Trainer, ResumingFromACheckpointContinuesBitForBit) {
 // batch of one sequence gives its ops the threads, whose sums depend on their number, so every
 // batch here has two.)
 TEST(Trainer, TrainingIsTheSameOnOneThreadAndOnTwo) {
+  if (omp_get_thread_limit() < 2) GTEST_SKIP() << "OpenMP allows one thread only";
   TrainOptions options;
   options.batch_size = 2;
   options.joint_feedback = 1;
   Rng data_rng(5);
   auto data = sliding_squares(data_rng);
-  data.push_back(data[1]);
+  // A fourth sequence, one frame shorter, so that the parts' shares differ.
+  TrainingSequence shorter = data[1];
+  for (Tensor* t : {&shorter.images, &shorter.masks_b, &shorter.masks_c, &shorter.joints}) {
+    t->shape[0] -= 1;
+    t->data.conservativeResize(numel(t->shape));
+  }
+  data.push_back(shorter);
   const int threads = num_threads();
   std::vector<std::map<std::string, Tensor>> weights;
   std::vector<double> totals;
