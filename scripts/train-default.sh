@@ -69,8 +69,8 @@ noise_words=${NOISE_WORDS:-0}
 # held out. With 40, the motion did not follow the named cube's depth (a slope of the hand's x on
 # the cube's between -0.42 and 0.20 in every finished run); with 120 in the windowed loop below it
 # did (0.31 / 0.35 at epoch 100), since the same place then asks for other reaches. An epoch is 60
-# updates, 37 s on the 2-vCPU AVX-512 VM with nothing else running (40 s before a batch's two
-# sequences ran on the two cores at once): 200 epochs, x0.1 after 75, about 2.1 h.
+# updates, 35 s on the 2-vCPU AVX-512 VM with nothing else running (40 s before a batch's two
+# sequences ran on the two cores at once): 200 epochs, x0.1 after 75, about 2 h.
 demo_lift=30
 demo_roll=30
 demo_stack=60

@@ -217,7 +217,8 @@ Var conv2d(const Var& x, const Var& weight, const Var& bias) {
     detail::shape_error("conv2d", "input " + to_string(xs) + " smaller than kernel");
   const Window valid{xs[1], xs[2], xs[3], k, 0};
   const Index oh = valid.out_height(), ow = valid.out_width(), out_image = cout * oh * ow;
-  Tensor y({xs[0], cout, oh, ow});
+  // Not zero-filled: every value is written below (the direct kernel does not accumulate here).
+  Tensor y({xs[0], cout, oh, ow}, Eigen::ArrayXf(xs[0] * cout * oh * ow));
   const ConstMatrixView wm = weight.value().matrix(cout, valid.col_rows());
   const std::optional<DirectConv> direct =
       DirectConv::applies(ow) ? std::make_optional<DirectConv>(weight.value().ptr(), cout, xs[1], k)

@@ -98,13 +98,14 @@ Eigen::ArrayXf expand(const Broadcast& p, const Tensor& x, bool is_a) {
 }
 
 // Sums a gradient of the output shape back onto operand `x`'s shape.
-void accumulate_reduced(const Broadcast& p, const Eigen::ArrayXf& g, Tensor& gx, bool is_a) {
+void accumulate_reduced(const Broadcast& p, const Eigen::ArrayXf& g, const Var& x, bool is_a) {
   const bool tiled =
       (p.kind == Broadcast::Kind::SuffixB && !is_a) || (p.kind == Broadcast::Kind::SuffixA && is_a);
   if (p.kind == Broadcast::Kind::Same || (p.kind != Broadcast::Kind::General && !tiled)) {
-    gx.data += g;
+    x.accumulate_grad(g);
     return;
   }
+  Tensor& gx = x.grad();
   if (p.kind != Broadcast::Kind::General) {
     const Index inner = gx.numel();
     if (inner == 0) return;
@@ -136,18 +137,18 @@ Var binary(const Var& a, const Var& b, BinaryKind kind, const char* name) {
       const Eigen::ArrayXf& g = out.grad().data;
       if (a.requires_grad()) {
         if (kind == BinaryKind::Mul) {
-          accumulate_reduced(*plan, g * expand(*plan, b.value(), false), a.grad(), true);
+          accumulate_reduced(*plan, g * expand(*plan, b.value(), false), a, true);
         } else {
-          accumulate_reduced(*plan, g, a.grad(), true);
+          accumulate_reduced(*plan, g, a, true);
         }
       }
       if (b.requires_grad()) {
         if (kind == BinaryKind::Mul) {
-          accumulate_reduced(*plan, g * expand(*plan, a.value(), true), b.grad(), false);
+          accumulate_reduced(*plan, g * expand(*plan, a.value(), true), b, false);
         } else if (kind == BinaryKind::Sub) {
-          accumulate_reduced(*plan, -g, b.grad(), false);
+          accumulate_reduced(*plan, -g, b, false);
         } else {
-          accumulate_reduced(*plan, g, b.grad(), false);
+          accumulate_reduced(*plan, g, b, false);
         }
       }
     });
@@ -164,7 +165,7 @@ Var unary(const Var& x, Forward forward, Derivative derivative) {
   if (rec) {
     record_backward([x, out, derivative] {
       if (!out.has_grad()) return;
-      x.grad().data += out.grad().data * derivative(x.value().data, out.value().data);
+      x.accumulate_grad(out.grad().data * derivative(x.value().data, out.value().data));
     });
   }
   return out;

@@ -40,7 +40,7 @@ Var mse(const Var& pred, const Var& target, const Tensor* mask) {
       Eigen::ArrayXf g =
           (pred.value().data - target.value().data) * (2.0f * inv_weight * out.grad().data[0]);
       if (mask_copy) g *= mask_copy->data;
-      if (pred.requires_grad()) pred.grad().data += g;
+      if (pred.requires_grad()) pred.accumulate_grad(g);
       if (target.requires_grad()) target.grad().data -= g;
     });
   }

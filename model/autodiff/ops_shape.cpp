@@ -54,7 +54,7 @@ Var reshape(const Var& x, Shape shape) {
   Var out = make_output(Tensor(std::move(shape), x.value().data), rec);
   if (rec) {
     record_backward([x, out] {
-      if (out.has_grad()) x.grad().data += out.grad().data;
+      if (out.has_grad()) x.accumulate_grad(out.grad().data);
     });
   }
   return out;

@@ -51,6 +51,19 @@ class Var {
   bool has_grad() const { return node_ && node_->has_grad(); }
   // The accumulated gradient (zero-filled on first access).
   Tensor& grad() const { return node_->grad_buffer(); }
+  // Adds `g`, an Eigen array expression of the value's size, to the gradient. The first
+  // gradient to arrive is written into a new buffer instead of added to a zero-filled one (the
+  // same values: 0 + g is g), which spares a pass over memory as large as the value.
+  template <typename Expr>
+  void accumulate_grad(const Expr& g) const {
+    Node& n = *node_;
+    if (n.grad_allocated && n.grad.shape == n.value.shape) {
+      n.grad.data += g;
+    } else {
+      n.grad = Tensor(n.value.shape, Eigen::ArrayXf(g));
+      n.grad_allocated = true;
+    }
+  }
   void zero_grad() const {
     node_->grad = Tensor();
     node_->grad_allocated = false;

@@ -33,9 +33,8 @@ Tensor::Tensor(Shape s, Eigen::ArrayXf d) : shape(std::move(s)), data(std::move(
 }
 
 Tensor Tensor::full(Shape shape, float value) {
-  Tensor t(std::move(shape));
-  t.data.setConstant(value);
-  return t;
+  const Index n = slv::numel(shape);
+  return Tensor(std::move(shape), Eigen::ArrayXf::Constant(n, value));
 }
 
 Tensor Tensor::of(Shape shape, std::initializer_list<float> values) {

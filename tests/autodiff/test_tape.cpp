@@ -1,5 +1,7 @@
-// The tape itself: when ops record, how gradients accumulate, what frozen means.
+// The tape itself: when ops record, how gradients accumulate, what frozen means, how many threads
+// the ops see.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "autodiff/ops.h"
 
@@ -113,6 +115,38 @@ TEST(Tape, BackwardRejectsANonScalarLossAndAMisshapenSeed) {
   }
   EXPECT_THROW(tape.backward(y), std::invalid_argument);
   EXPECT_THROW(tape.backward(y, Tensor::zeros({3})), std::invalid_argument);
+}
+
+// The first gradient is written into a new buffer, later ones are added to it, and after
+// zero_grad the next is written again; x.grad() of a value that has none reads zeros.
+TEST(Tape, AccumulateGradWritesTheFirstGradientAndAddsTheRest) {
+  Var x(Tensor::of({3}, {1.0f, 2.0f, 3.0f}), true);
+  EXPECT_FALSE(x.has_grad());
+  const Eigen::ArrayXf g = Eigen::ArrayXf::Constant(3, 0.5f);
+  x.accumulate_grad(g * 2.0f);
+  ASSERT_TRUE(x.has_grad());
+  EXPECT_EQ(x.grad().shape, (Shape{3}));
+  EXPECT_TRUE((x.grad().data == 1.0f).all());
+  x.accumulate_grad(g);
+  EXPECT_TRUE((x.grad().data == 1.5f).all());
+  x.zero_grad();
+  x.accumulate_grad(-g);
+  EXPECT_TRUE((x.grad().data == -0.5f).all());
+  Var y(Tensor::of({2}, {1.0f, 1.0f}), true);
+  EXPECT_TRUE((y.grad().data == 0.0f).all());
+}
+
+// Inside a parallel region (a batch's parts running at once) each op keeps to its own thread.
+TEST(Tape, OpsSeeOneThreadInsideAParallelRegion) {
+  if (omp_get_thread_limit() < 2) GTEST_SKIP() << "OpenMP allows one thread only";
+  const int before = num_threads();
+  set_num_threads(2);
+  int inside[2] = {0, 0};
+#pragma omp parallel num_threads(2)
+  inside[omp_get_thread_num()] = omp_in_parallel() ? num_threads() : -1;
+  set_num_threads(before);
+  EXPECT_EQ(inside[0], 1);
+  EXPECT_EQ(inside[1], 1);
 }
 
 TEST(Tape, ThreadCountIsConfigurable) {
