@@ -73,38 +73,39 @@ LossValues ModelReplicas::backward(const std::vector<SequenceBatch>& parts,
                                    const std::vector<int>& slv_rows) {
   if (slv_rows.size() != parts.size())
     throw std::invalid_argument("the parts and their SLV rows differ in number");
-  // Each part's target frames and instruction tokens (with the end of the text).
-  std::vector<double> part_frames, part_tokens;
+  // Each part's share of the batch's target frames and of its instruction tokens (with the end
+  // of the text).
+  std::vector<double> frame_share, token_share;
   double frames = 0, tokens = 0;
   for (const SequenceBatch& part : parts) {
     if (part.lengths.size() != 1 || part.instructions.size() != 1)
       throw std::invalid_argument("each part of a batch is one sequence");
-    part_frames.push_back(double(part.lengths[0] - 1));
-    part_tokens.push_back(double(part.instructions[0].size() + 1));
-    frames += part_frames.back();
-    tokens += part_tokens.back();
+    frame_share.push_back(double(part.lengths[0] - 1));
+    token_share.push_back(double(part.instructions[0].size() + 1));
+    frames += frame_share.back();
+    tokens += token_share.back();
   }
+  for (double& share : frame_share) share /= frames;
+  for (double& share : token_share) share /= tokens;
   std::vector<Losses> losses(parts.size());
   run(parts.size(), [&](size_t i) {
-    const float frame_share = float(part_frames[i] / frames),
-                token_share = float(part_tokens[i] / tokens);
     Tape tape;
     {
       Recording on(tape);
       const Var slv = ops::embedding(copies_[i].slvs->var(), {slv_rows[i]});
-      losses[i] = copies_[i].model->losses(parts[i], slv, frame_share, token_share);
+      losses[i] =
+          copies_[i].model->losses(parts[i], slv, float(frame_share[i]), float(token_share[i]));
     }
     tape.backward(losses[i].total);
   });
   LossValues sum;
   for (size_t i = 0; i < parts.size(); ++i) {
     const auto value = [&](const Var& v) { return double(v.value().data[0]); };
-    const double f = part_frames[i] / frames, t = part_tokens[i] / tokens;
     sum.total += value(losses[i].total);
-    sum.joint += f * value(losses[i].joint);
-    sum.image += f * value(losses[i].image);
-    sum.point += f * value(losses[i].point);
-    sum.language += t * value(losses[i].language);
+    sum.joint += frame_share[i] * value(losses[i].joint);
+    sum.image += frame_share[i] * value(losses[i].image);
+    sum.point += frame_share[i] * value(losses[i].point);
+    sum.language += token_share[i] * value(losses[i].language);
   }
   return sum;
 }

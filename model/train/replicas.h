@@ -29,16 +29,15 @@ class ModelReplicas {
   // about a millisecond with the default RWKV of 4 x 128, but a large one (RWKV-4-169M's 0.66
   // GB) would cost that much memory and copying per copy and step.
   ModelReplicas(JointModel& model, Parameter& slvs, size_t count);
-  size_t size() const { return copies_.size(); }
 
-  // Forward and backward of a batch given as parts, each one sequence (a batch of one), at most
-  // size() of them: part i on copy i with SLV row slv_rows[i], over up to num_threads() threads;
-  // inside, each op runs on one thread. The other copies first take copy 0's values, and afterwards
-  // their gradients are added into copy 0's and cleared. Each part's loss is weighted by its share
-  // of the target frames (joint, image, points) and of the instruction tokens (language), so copy 0
-  // ends with the gradient of the batch taken whole, and the returned terms are the whole's.
-  // An exception in a part is rethrown here once all parts have ended, the other copies'
-  // gradients cleared and copy 0's left partial.
+  // Forward and backward of a batch given as parts, each one sequence (a batch of one), no more
+  // parts than copies: part i on copy i with SLV row slv_rows[i], over up to num_threads()
+  // threads; inside, each op runs on one thread. The other copies first take copy 0's values,
+  // and afterwards their gradients are added into copy 0's and cleared. Each part's loss is
+  // weighted by its share of the target frames (joint, image, points) and of the instruction
+  // tokens (language), so copy 0 ends with the gradient of the batch taken whole, and the
+  // returned terms are the whole's. An exception in a part is rethrown here once all parts have
+  // ended, the other copies' gradients cleared and copy 0's left partial.
   LossValues backward(const std::vector<SequenceBatch>& parts, const std::vector<int>& slv_rows);
 
  private:
