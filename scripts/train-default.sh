@@ -76,6 +76,10 @@ demo_roll=30
 demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
+# The three levers (this, NOISE_WORDS and MASK_OWN_CUBE_ONLY) stay off: a run with all three
+# (1/3, 0.3, 1) read 81 of Table II's 120 held-out instructions right where the default reads 55,
+# but did 19 of the 120 episodes without ER and 8 with it (the default: 22 and 36), its joint loss
+# at epoch 200 being 0.0024 against 0.0007 (docs/training.md).
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # 1 prepares the images with each encoder shown only its own cube (slv-train prepare
 # --own-cube-only): a Stack's hidden base then leaves (i-c) empty instead of showing it the carried
