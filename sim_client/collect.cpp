@@ -10,6 +10,7 @@
 #include "io/sha256.h"
 #include "policy.h"
 #include "runner.h"
+#include "target_noise.h"
 #include "train/demonstrations.h"
 
 namespace slv::sim {
@@ -36,6 +37,7 @@ std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& o) {
       {CubeColour::Blue, CubeColour::Red},  {CubeColour::Blue, CubeColour::Green}};
   if (!(o.test_share >= 0 && o.test_share <= 1))
     throw std::invalid_argument("test_share must lie in [0, 1]");
+  if (!(o.target_noise >= 0)) throw std::invalid_argument("target_noise must not be negative");
   std::mt19937_64 rng(o.seed);
   // A stream of its own, so that each episode's variation seed is the one it has without a share.
   std::mt19937_64 test_places(o.seed ^ 0x7465737452616e67ull);
@@ -69,6 +71,8 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
   Scene scene(scene_path);
   Renderer renderer(scene.model());
   ExpertPolicy expert;
+  NoisyTargetsPolicy noisy_expert(expert, o.target_noise);
+  Policy& recorder = o.target_noise > 0 ? static_cast<Policy&>(noisy_expert) : expert;
   RunOptions run;
   run.image_size = o.image_size;
   run.keep_frames = true;
@@ -92,7 +96,7 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
       if (attempt > 0) spec.seed = retry_seeds();
       scene.reset(spec.layout);
       spec.step_limit = Demonstrator(scene, spec.goal, spec.seed).planned_steps() + o.rest_steps;
-      result = run_episode(scene, renderer, expert, spec, run);
+      result = run_episode(scene, renderer, recorder, spec, run);
       if (result.success) break;
     }
     if (report.tasks.empty() || report.tasks.back().task != spec.goal.task)
@@ -119,8 +123,9 @@ CollectReport collect_demonstrations(const std::string& scene_path, const std::s
                 {"seed", o.seed},
                 {"rest_steps", o.rest_steps},
                 {"scene_sha256", sha256_hex(scene_text)}};
-  // Only when set, so that the paper's kind of dataset keeps the content hash it always had.
+  // Each only when set, so that the paper's kind of dataset keeps the content hash it always had.
   if (o.test_share > 0) set.source["test_share"] = o.test_share;
+  if (o.target_noise > 0) set.source["target_noise_rad"] = o.target_noise;
   report.content_sha256 = write_demonstrations(dir, set);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -12,6 +12,8 @@
 // demonstrations to random places of the test range (case 2's), so that the
 // motion is shown depths, sides and yaws between the slots.
 //
+// `target_noise` shows the way back to the plan from beside it.
+//
 // Each demonstration runs the expert's whole plan and then holds its last targets for `rest_steps`,
 // so a learned policy also sees how a finished task looks; it must pass the task's check at the
 // end. A failed attempt is retried with a fresh variation (seed).
@@ -31,6 +33,9 @@ struct CollectOptions {
   // The share of each task's demonstrations, rounded, at random_test_layout() places (the
   // task's last ones); 0 is the paper's dataset, all at the training positions.
   double test_share = 0;
+  // The settled standard deviation (rad) of the correlated noise added to the expert's arm
+  // targets (target_noise.h); 0 records the plan as it is.
+  double target_noise = 0;
   uint64_t seed = 0;     // draws every demonstration's variation and the test-range places
   int rest_steps = 5;    // after the plan's end
   int max_attempts = 5;  // per demonstration
@@ -39,7 +44,7 @@ struct CollectOptions {
 
 // The episodes to record, in order (Lift, Roll, Stack); step limits are set
 // when each is recorded, from the expert's plan. Throws std::invalid_argument
-// for a test_share outside [0, 1].
+// for a test_share outside [0, 1] or a negative target_noise.
 std::vector<EpisodeSpec> demonstration_specs(const CollectOptions& options);
 
 struct TaskSummary {

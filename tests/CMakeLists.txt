@@ -73,7 +73,7 @@ target_compile_definitions(test_perception
 # The simulator client: success checks, layouts and episode specs on fixed
 # states; the scene's physics and kinematics; headless rendering.
 slv_add_test(test_sim_tasks sim/test_tasks.cpp sim/test_episode_spec.cpp sim/test_contact_sheet.cpp
-             sim/test_evaluation.cpp sim/test_gripper_loop.cpp)
+             sim/test_evaluation.cpp sim/test_gripper_loop.cpp sim/test_target_noise.cpp)
 target_link_libraries(test_sim_tasks PRIVATE slv_sim)
 slv_add_test(test_sim_scene sim/test_scene.cpp)
 target_link_libraries(test_sim_scene PRIVATE slv_sim)

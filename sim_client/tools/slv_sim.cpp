@@ -334,6 +334,9 @@ int run_cli(int argc, char** argv) {
   c->add_option("--test-share", collect_options.test_share,
                 "share of each task's demonstrations at random test-range places (0: none)")
       ->check(CLI::Range(0.0, 1.0));
+  c->add_option("--target-noise", collect_options.target_noise,
+                "std (rad) of the correlated noise on the expert's arm targets (0: none)")
+      ->check(CLI::Range(0.0, 0.5));
   c->add_option("--seed", collect_options.seed, "draws each demonstration's variation");
 
   ShowArgs show_args;

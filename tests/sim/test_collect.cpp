@@ -190,5 +190,39 @@ TEST_F(Collect, TheSameSeedRecordsTheSameDataset) {
   EXPECT_EQ(r.content_sha256, report_.content_sha256);
 }
 
+TEST_F(Collect, TargetNoiseMovesTheArmOffThePlanAndIsNamedInTheSource) {
+  CollectOptions noisy = options_;
+  noisy.target_noise = 0.01;
+  const std::string dir = dir_ + "_noisy";
+  const CollectReport r = collect_demonstrations(default_scene_path(), dir, noisy);
+  const DemonstrationSet with = read_demonstrations(dir), without = read_demonstrations(dir_);
+  fs::remove_all(dir);
+  EXPECT_NE(r.content_sha256, report_.content_sha256);
+  EXPECT_EQ(with.source.value("target_noise_rad", 0.0), 0.01);
+  EXPECT_FALSE(without.source.contains("target_noise_rad"));
+  ASSERT_EQ(with.sequences.size(), without.sequences.size());
+  ASSERT_EQ(r.tasks.size(), with.sequences.size()) << "one sequence per task";
+  int compared = 0;
+  for (size_t i = 0; i < with.sequences.size(); ++i) {
+    const Demonstration &a = with.sequences[i], &b = without.sequences[i];
+    EXPECT_EQ(a.instruction, b.instruction);
+    // A retried attempt has a seed, so a plan, of its own: only first attempts follow one path.
+    if (r.tasks[i].retries > 0 || report_.tasks[i].retries > 0) continue;
+    ++compared;
+    // The first frame is the home pose in both; ten steps on the arm is off the noiseless path
+    // by about the noise, not by a different plan.
+    for (int j = 0; j < kArmJoints; ++j) EXPECT_EQ(a.joints.data[j], b.joints.data[j]);
+    float largest = 0;
+    for (int j = 0; j < kArmJoints; ++j)
+      largest = std::max(
+          largest, std::abs(a.joints.data[10 * kJoints + j] - b.joints.data[10 * kJoints + j]));
+    EXPECT_GT(largest, 0.002f) << a.file;
+    EXPECT_LT(largest, 0.1f) << a.file;
+  }
+  EXPECT_GE(compared, 1);
+  noisy.target_noise = -1;
+  EXPECT_THROW(demonstration_specs(noisy), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace slv::sim
