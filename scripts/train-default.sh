@@ -79,7 +79,8 @@ demo_stack=60
 # The three levers (this, NOISE_WORDS and MASK_OWN_CUBE_ONLY) stay off: a run with all three
 # (1/3, 0.3, 1) read 81 of Table II's 120 held-out instructions right where the default reads 55,
 # but did 19 of the 120 episodes without ER and 8 with it (the default: 22 and 36), its joint loss
-# at epoch 200 being 0.0024 against 0.0007 (docs/training.md).
+# at epoch 200 being 0.0024 against 0.0007 (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6
+# and 9 (joint loss 0.0020).
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # 1 prepares the images with each encoder shown only its own cube (slv-train prepare
 # --own-cube-only): a Stack's hidden base then leaves (i-c) empty instead of showing it the carried
