@@ -4,8 +4,8 @@
 // without such data it is only ever shown the paths themselves.
 //
 // The recorded joints are measured ones, so they carry the noise's effect: the model, fitted to
-// their mean, learns the expert's clean move plus the servo's pull back to the plan, since the
-// noise has zero mean whatever the state. The noise is correlated over steps (first-order
+// their mean, learns the expert's clean move plus a pull back to the plan, since the offset a pose
+// shows decays by kCorrelation a step on average. The noise is correlated over steps (first-order
 // autoregressive), so that the arm stays off the plan for a while as a drifting policy does, rather
 // than shaking about it: independent noise at 10 Hz is mostly smoothed away by the servo.
 #pragma once
