@@ -36,32 +36,17 @@ class TargetNoise {
   Joints apply(Joints targets) {
     const double innovation = sigma_ * std::sqrt(1 - kCorrelation * kCorrelation);
     for (int j = 0; j < kArmJoints; ++j) {
-      offset_[j] = kCorrelation * offset_[j] + innovation * standard_normal();
+      offset_[j] = kCorrelation * offset_[j] + innovation * standard_normal_(rng_);
       targets[j] = std::clamp(targets[j] + offset_[j], kJointLower[j], kJointUpper[j]);
     }
     return targets;
   }
 
  private:
-  // Box-Muller on the generator's own bits, so that a seed gives the same noise with any standard
-  // library (std::normal_distribution's algorithm is the library's choice).
-  double standard_normal() {
-    if (spare_) {
-      const double value = *spare_;
-      spare_.reset();
-      return value;
-    }
-    const double u = (double(rng_() >> 11) + 1) * 0x1.0p-53;  // in (0, 1]: log(u) is finite
-    const double v = double(rng_() >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2 * std::log(u)), angle = 2 * M_PI * v;
-    spare_ = r * std::sin(angle);
-    return r * std::cos(angle);
-  }
-
   double sigma_;
   std::mt19937_64 rng_;
+  std::normal_distribution<double> standard_normal_;
   std::array<double, kArmJoints> offset_{};
-  std::optional<double> spare_;  // Box-Muller's second value, for the next call
 };
 
 // A policy whose arm targets get a TargetNoise of their own in each episode, seeded from the
