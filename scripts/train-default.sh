@@ -12,8 +12,8 @@
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
 # (instructions, the default, or wordnet) is the language model's pretraining text; DEMO_TEST_SHARE,
-# NOISE_WORDS and MASK_OWN_CUBE_ONLY set the three levers below, for measuring a recipe through the
-# pipeline before it becomes the default (the card records them).
+# DEMO_TARGET_NOISE, NOISE_WORDS and MASK_OWN_CUBE_ONLY set the four levers below, for measuring a
+# recipe through the pipeline before it becomes the default (the card records them).
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -76,12 +76,17 @@ demo_roll=30
 demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
-# The three levers (this, NOISE_WORDS and MASK_OWN_CUBE_ONLY) stay off: a run with all three
-# (1/3, 0.3, 1) read 81 of Table II's 120 held-out instructions right where the default reads 55,
-# but did 19 of the 120 episodes without ER and 8 with it (the default: 22 and 36), its joint loss
-# at epoch 200 being 0.0024 against 0.0007 (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6
-# and 9 (joint loss 0.0020).
+# The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS and MASK_OWN_CUBE_ONLY) stay off: a run with
+# this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120 held-out instructions
+# right where the default reads 55, but did 19 of the 120 episodes without ER and 8 with it (the
+# default: 22 and 36), its joint loss at epoch 200 being 0.0024 against 0.0007
+# (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020).
 demo_test_share=${DEMO_TEST_SHARE:-0}
+# Noise on the expert's arm targets while recording (slv-sim collect --target-noise, rad): the
+# demonstrations then also show the way back to the plan from poses beside it. At 0.01 the arm
+# is up to 0.036 off the noiseless path (normalised units), with 4 retries for 18 demonstrations;
+# at 0.02 8 of 14 Stack attempts failed (docs/simulator.md).
+demo_target_noise=${DEMO_TARGET_NOISE:-0}
 # 1 prepares the images with each encoder shown only its own cube (slv-train prepare
 # --own-cube-only): a Stack's hidden base then leaves (i-c) empty instead of showing it the carried
 # cube, whose points would meet the base's as if it were stacked (docs/perception.md).
@@ -138,6 +143,7 @@ if [ "${1:-}" = "--paper" ]; then
   demo_roll=10
   demo_stack=20
   demo_test_share=0
+  demo_target_noise=0
   mask_own_cube_only=0
   noise_words=0
   joint_joint_feedback=0
@@ -162,6 +168,8 @@ done
 mkdir -p "$work"
 # The levers shape stages that are skipped once done, so a folder keeps the ones it was made with.
 levers="test-range share $demo_test_share, made-up words $noise_words, own cube only $mask_own_cube_only"
+# Named only when set, so that folders made before the target noise existed still resume.
+[ "$demo_target_noise" = 0 ] || levers="$levers, target noise $demo_target_noise"
 if [ -f "$work/levers" ] && [ "$(cat "$work/levers")" != "$levers" ]; then
   echo "train-default: $work was made with $(cat "$work/levers"), not $levers; use another WORK" >&2
   exit 2
@@ -174,7 +182,7 @@ stage() { echo "== $*"; }
 stage "demonstrations ($work/demonstrations)"
 if [ ! -f "$work/demonstrations/manifest.json" ]; then
   $sim collect --seed "$seed" --lift $demo_lift --roll $demo_roll --stack $demo_stack \
-    --test-share "$demo_test_share" --out "$work/demonstrations"
+    --test-share "$demo_test_share" --target-noise "$demo_target_noise" --out "$work/demonstrations"
 fi
 
 stage "paraphrase corpus ($work/corpus)"
@@ -268,6 +276,9 @@ cp -r "$work/joint/bundle" models/default.new
   echo
   echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
   echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`, test-range share $demo_test_share"
+  if [ "$demo_target_noise" != 0 ]; then
+    echo "- the expert's arm targets recorded with noise of $demo_target_noise rad (collect --target-noise)"
+  fi
   if [ "$mask_own_cube_only" = 1 ]; then
     echo "- masks: each encoder shown only its own cube (prepare --own-cube-only)"
   fi
