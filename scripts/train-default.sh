@@ -282,7 +282,7 @@ cp -r "$work/joint/bundle" models/default.new
   if [ "$mask_own_cube_only" = 1 ]; then
     echo "- masks: each encoder shown only its own cube (prepare --own-cube-only)"
   fi
-  echo "- tokenizer: $(jq '.model.vocab | length' "$work/tokenizer.json") tokens (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text, pseudo-word share $noise_words"
+  echo "- tokenizer: $(jq .rwkv.vocab "$work/joint/bundle/config.json") tokens with the end of text (at most $vocab); RWKV: $lm_layers layers, width $lm_width, $lm_epochs epochs on $lm_text text, pseudo-word share $noise_words"
   echo "- this run of the script: $(( $(date +%s) - started )) s (stages done before it are not counted)"
   echo
   echo "## Evaluation (\`slv-sim eval --episodes $eval_episodes\`, seed 0)"
