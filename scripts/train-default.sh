@@ -81,7 +81,7 @@ demo_stack=60
 # right where the default reads 55, but did 19 of the 120 episodes without ER and 8 with it (the
 # default: 22 and 36), its joint loss at epoch 200 being 0.0024 against 0.0007
 # (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this recipe
-# on another random draw fitted no better to epoch 100, so one run per lever is not conclusive.
+# on another random draw did 16 and 15 (0.0016), so one run per lever is not conclusive.
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # Noise on the expert's arm targets while recording (slv-sim collect --target-noise, rad): the
 # demonstrations then also show the way back to the plan from poses beside it. At 0.01 the arm
