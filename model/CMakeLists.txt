@@ -15,6 +15,7 @@ add_library(slv_model
   autodiff/ops_wkv.cpp
   autodiff/ops_loss.cpp
   optim/radam.cpp
+  optim/gradient_clip.cpp
   io/safetensors.cpp
   io/sha256.cpp
   io/base64.cpp

@@ -32,6 +32,7 @@ slv_add_test(test_safetensors io/test_safetensors.cpp io/test_files.cpp)
 slv_add_test(test_sha256 io/test_sha256.cpp)
 slv_add_test(test_clock_text io/test_clock_text.cpp)
 slv_add_test(test_radam optim/test_radam.cpp)
+slv_add_test(test_gradient_clip optim/test_gradient_clip.cpp)
 slv_add_test(test_tokenizer text/test_tokenizer.cpp)
 slv_add_test(test_paraphrase text/test_paraphrase.cpp text/test_instruction_reading.cpp
              text/test_noise_words.cpp)

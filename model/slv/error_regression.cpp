@@ -5,16 +5,11 @@
 #include <optional>
 #include <stdexcept>
 
+#include "optim/gradient_clip.h"
 #include "optim/radam.h"
 
 namespace slv {
 namespace {
-
-// Scales `grad` down to norm `max_norm` when it is longer; 0 leaves it alone.
-void clip_norm(Tensor& grad, double max_norm) {
-  const double norm = grad.data.matrix().cast<double>().norm();
-  if (max_norm > 0 && norm > max_norm) grad.data *= static_cast<float>(max_norm / norm);
-}
 
 double ms_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -80,7 +75,7 @@ Run regress_from(JointModel& model, const Var& attended, const Var& points,
     run.language_losses.push_back(language_loss.value().data[0]);
     if (update) {
       tape.backward(loss);
-      clip_norm(slv.var().grad(), options.max_gradient_norm);
+      clip_gradient_norm({&slv}, options.max_gradient_norm);
       optimiser.step();
       optimiser.zero_grad();
     }

@@ -74,6 +74,8 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
       card << ", and every " << a.options.joint_feedback_reset
            << " steps the recorded joints alone";
   }
+  if (a.options.max_gradient_norm > 0)
+    card << "\n- each step's gradient clipped to norm " << a.options.max_gradient_norm;
   card << "\n- loss weights: joint " << config.weights.joint << ", image and points "
        << config.weights.sensory << ", language " << config.weights.language
        << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
@@ -237,7 +239,9 @@ void run_joint(const JointArgs& a, const Common& common) {
                  {"joint", s.joint},
                  {"image", s.image},
                  {"point", s.point},
-                 {"language", s.language}};
+                 {"language", s.language},
+                 {"grad_norm_median", s.gradient_norm_median},
+                 {"grad_norm_max", s.gradient_norm_max}};
   };
   const Outcome outcome = train_epochs(a.schedule, hooks);
   // Serving must mask images as the data was masked: the options travel in the bundle (none for

@@ -283,6 +283,11 @@ int main(int argc, char** argv) {
       ->add_option("--length-jitter", train.length_jitter,
                    "Batches group sequences of similar length, up to this many frames apart")
       ->check(CLI::NonNegativeNumber);
+  joint
+      ->add_option("--max-gradient-norm", train.max_gradient_norm,
+                   "Each step's gradient is scaled down to this global norm when longer (0: off, "
+                   "as the paper)")
+      ->check(CLI::NonNegativeNumber);
   joint->add_option("--joint-min", joint_args.joint_min,
                     "Per-joint lower bounds a dataset prepared elsewhere was normalised with, "
                     "kept in the bundle (`prepare` records its own)");

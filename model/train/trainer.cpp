@@ -6,6 +6,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "optim/gradient_clip.h"
 #include "train/replicas.h"
 #include "train/training_state.h"
 
@@ -112,6 +113,7 @@ EpochStats Trainer::run_epoch() {
   const auto start = std::chrono::steady_clock::now();
   optimiser_.set_lr(learning_rate(epoch_ + 1));  // from the epoch, so a resumed run agrees
   EpochStats stats;
+  std::vector<double> norms;
   std::vector<Index> lengths;
   for (const TrainingSequence& s : data_) lengths.push_back(s.images.shape[0]);
   for (const std::vector<size_t>& members :
@@ -124,6 +126,7 @@ EpochStats Trainer::run_epoch() {
       rows.push_back(int(slv_rows_[m]));
     }
     const LossValues l = replicas_->backward(parts, rows);
+    norms.push_back(clip_gradient_norm(trained_, options_.max_gradient_norm));
     optimiser_.step();
     optimiser_.zero_grad();
     stats.total += l.total;
@@ -135,6 +138,11 @@ EpochStats Trainer::run_epoch() {
   }
   for (double* v : {&stats.total, &stats.joint, &stats.image, &stats.point, &stats.language})
     *v /= stats.batches;
+  if (!norms.empty()) {
+    stats.gradient_norm_max = *std::max_element(norms.begin(), norms.end());
+    std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
+    stats.gradient_norm_median = norms[norms.size() / 2];
+  }
   stats.epoch = ++epoch_;
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return stats;

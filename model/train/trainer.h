@@ -49,6 +49,9 @@ struct TrainOptions {
   // noise of up to this many frames either way. 0 makes the same batches every epoch; a value
   // far above the spread of lengths makes random batches.
   double length_jitter = 10;
+  // Each step's gradient (all trained weights and the SLVs, as one vector) is scaled down to this
+  // norm when longer (optim/gradient_clip.h); 0 leaves it alone, as the paper.
+  double max_gradient_norm = 0;
   uint64_t seed = 0;
 };
 
@@ -56,6 +59,9 @@ struct EpochStats {
   int epoch = 0;  // 1-based number of the epoch just run
   double total = 0, joint = 0, image = 0, point = 0,
          language = 0;  // means over the epoch's batches
+  // The steps' gradient norms before any clipping (the median of an even count is the upper of
+  // the middle two): where a loss spike's step stands out.
+  double gradient_norm_median = 0, gradient_norm_max = 0;
   int batches = 0;
   double seconds = 0;
 };

@@ -157,8 +157,8 @@ TEST_F(SlvTrain, PipelineWritesEveryFileAndLogsEveryLossTerm) {
   ASSERT_EQ(log.size(), 2u);
   for (size_t i = 0; i < log.size(); ++i) {
     EXPECT_EQ(log[i]["epoch"], i + 1);
-    for (const char* key :
-         {"epochs", "total", "joint", "image", "point", "language", "seconds", "wall_clock"})
+    for (const char* key : {"epochs", "total", "joint", "image", "point", "language",
+                            "grad_norm_median", "grad_norm_max", "seconds", "wall_clock"})
       EXPECT_TRUE(log[i].contains(key)) << key;
   }
 
@@ -254,6 +254,24 @@ TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle)
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
               HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
 }
+TEST_F(SlvTrain, GradientClippingLogsTheNormChangesTheTrainingAndIsOnTheCard) {
+  prepare();
+  ASSERT_EQ(run(joint("free", 1)), 0) << err_;
+  const json free = log_lines(dir_ / "free/log.jsonl")[0];
+  const double norm = free["grad_norm_max"].get<double>();
+  ASSERT_GT(norm, 0.0);
+  EXPECT_LE(free["grad_norm_median"].get<double>(), norm);
+  // A bound below every step's norm changes every step.
+  std::ostringstream bound;
+  bound << "--max-gradient-norm " << free["grad_norm_median"].get<double>() / 4;
+  ASSERT_EQ(run(joint("clipped", 1, bound.str())), 0) << err_;
+  EXPECT_NE(log_lines(dir_ / "clipped/log.jsonl")[0]["joint"].get<double>(),
+            free["joint"].get<double>());
+  EXPECT_THAT(read(dir_ / "clipped/bundle/card.md"), HasSubstr("\n- each step's gradient clipped"));
+  EXPECT_THAT(read(dir_ / "free/bundle/card.md"), Not(HasSubstr("clipped")));
+  EXPECT_EQ(run(joint("bad", 0, "--max-gradient-norm -1")), 1);
+}
+
 TEST_F(SlvTrain, JointFeedbackChangesTheTrainingAndIsOnTheCard) {
   prepare();
   ASSERT_EQ(run(joint("forced", 1)), 0) << err_;

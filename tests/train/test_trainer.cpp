@@ -1,7 +1,8 @@
 // Joint training: the losses fall, the RWKV stays put, a run resumed from a
 // checkpoint continues exactly as the uninterrupted run (across a learning-rate
 // milestone), training is the same on one thread and on two, the rate drops after the milestone,
-// sequences can share an SLV, and batches group sequences of similar length.
+// clipping bounds a step, sequences can share an SLV, and batches group sequences of similar
+// length.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -161,6 +162,39 @@ TEST(Trainer, EpochsAfterTheMilestoneTrainAtTheLowerRate) {
   EXPECT_GT(first, 0.0);
   EXPECT_LT(second, 0.01 * first);
   EXPECT_GT(second, 0.0);
+}
+
+// RAdam's first step is the learning rate times the gradient (momentum SGD while the variance is
+// intractable), so an epoch of one step moves the trained values by exactly lr times its norm.
+TEST(Trainer, ClippingBoundsTheStepAndTheEpochReportsTheNormBeforeIt) {
+  const double lr = 1e-2;
+  const auto one_step = [&](double max_norm, double* moved) {
+    TrainOptions options;
+    options.batch_size = 3;  // the three sequences: one step per epoch
+    options.learning_rate = lr;
+    options.max_gradient_norm = max_norm;
+    Rng rng(1);
+    JointModel model(small_joint_config(), rng);
+    Trainer trainer(model, sliding_squares(rng), options);
+    const std::map<std::string, Tensor> before = model.parameters().values();
+    const Tensor slvs = trainer.sequence_slvs();
+    const EpochStats stats = trainer.run_epoch();
+    double squared =
+        (trainer.sequence_slvs().data - slvs.data).matrix().cast<double>().squaredNorm();
+    for (Parameter* p : model.parameters().all())
+      squared +=
+          (p->value().data - before.at(p->name()).data).matrix().cast<double>().squaredNorm();
+    *moved = std::sqrt(squared);
+    return stats;
+  };
+  double free_move = 0, clipped_move = 0;
+  const EpochStats free = one_step(0, &free_move);
+  EXPECT_GT(free.gradient_norm_max, 0.0);
+  EXPECT_EQ(free.gradient_norm_median, free.gradient_norm_max);  // one step
+  EXPECT_NEAR(free_move, lr * free.gradient_norm_max, 0.01 * free_move);
+  const EpochStats clipped = one_step(free.gradient_norm_max / 2, &clipped_move);
+  EXPECT_EQ(clipped.gradient_norm_max, free.gradient_norm_max);  // measured before the clip
+  EXPECT_NEAR(clipped_move, free_move / 2, 0.01 * free_move);
 }
 
 TEST(SharedSlvRows, NumberTheKeysInTheOrderTheyFirstAppear) {
