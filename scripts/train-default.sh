@@ -12,8 +12,9 @@
 # (default data/pipeline); THREADS (default 2) and SEED (default 0) are passed to the tools;
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
 # (instructions, the default, or wordnet) is the language model's pretraining text; DEMO_TEST_SHARE,
-# DEMO_TARGET_NOISE, NOISE_WORDS and MASK_OWN_CUBE_ONLY set the four levers below, for measuring a
-# recipe through the pipeline before it becomes the default (the card records them).
+# DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY and JOINT_MAX_GRADIENT_NORM set the five
+# levers below, for measuring a recipe through the pipeline before it becomes the default (the
+# card records them).
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -76,12 +77,12 @@ demo_roll=30
 demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
-# The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS and MASK_OWN_CUBE_ONLY) stay off: a run with
-# this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120 held-out instructions
-# right where the default reads 55, but did 19 of the 120 episodes without ER and 8 with it (the
-# default: 22 and 36), its joint loss at epoch 200 being 0.0024 against 0.0007
-# (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this recipe
-# on another random draw did 16 and 15 (0.0016), so one run per lever is not conclusive.
+# The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY, JOINT_MAX_GRADIENT_NORM)
+# stay off: a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120
+# held-out instructions right where the default reads 55, but did 19 of the 120 episodes without
+# ER and 8 with it (the default: 22 and 36), its joint loss at epoch 200 being 0.0024 against
+# 0.0007 (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this
+# recipe on another random draw did 16 and 15 (0.0016), so one run per lever is not conclusive.
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # Noise on the expert's arm targets while recording (slv-sim collect --target-noise, rad): the
 # demonstrations then also show the way back to the plan from poses beside it. At 0.01 the arm
@@ -118,6 +119,11 @@ joint_joint_feedback=1
 # With feedback, every this-many-th step is fed the recorded joints again (0: never): errors
 # compound over 10 steps only, which fits tighter than the full loop (docs/training.md).
 joint_joint_feedback_reset=10
+# Each step's gradient scaled down to this norm when longer (slv-train joint --max-gradient-norm;
+# 0: off, as the paper). The base run's loss jump at epoch 204 was one step of norm 3.93 against
+# a median of 0.1, and from the epoch-200 checkpoint a bound of 0.5 kept the loss at 0.0017 where
+# it jumped to 0.0043 (docs/training.md); not yet measured over a whole run.
+joint_max_gradient_norm=${JOINT_MAX_GRADIENT_NORM:-0}
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise). On seed 1's episodes (5 per cell, docs/training.md) 0.2 read the task right in
 # 30 of 30 with the paper's wording ("Roll the red cube") and 15 of 30 held-out paraphrases; 0.05
@@ -145,6 +151,7 @@ if [ "${1:-}" = "--paper" ]; then
   demo_stack=20
   demo_test_share=0
   demo_target_noise=0
+  joint_max_gradient_norm=0
   mask_own_cube_only=0
   noise_words=0
   joint_joint_feedback=0
@@ -169,8 +176,9 @@ done
 mkdir -p "$work"
 # The levers shape stages that are skipped once done, so a folder keeps the ones it was made with.
 levers="test-range share $demo_test_share, made-up words $noise_words, own cube only $mask_own_cube_only"
-# Named only when set, so that folders made before the target noise existed still resume.
+# Named only when set, so that folders made before these two levers existed still resume.
 [ "$demo_target_noise" = 0 ] || levers="$levers, target noise $demo_target_noise"
+[ "$joint_max_gradient_norm" = 0 ] || levers="$levers, gradient norm bound $joint_max_gradient_norm"
 if [ -f "$work/levers" ] && [ "$(cat "$work/levers")" != "$levers" ]; then
   echo "train-default: $work was made with $(cat "$work/levers"), not $levers; use another WORK" >&2
   exit 2
@@ -235,6 +243,7 @@ $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --language-weight $joint_language_weight \
   --image-noise $joint_image_noise --joint-noise $joint_joint_noise \
   --joint-feedback $joint_joint_feedback --joint-feedback-reset $joint_joint_feedback_reset \
+  --max-gradient-norm "$joint_max_gradient_norm" \
   --slv-per $joint_slv_per --noise-words "$noise_words" \
   --er-iterations $er_iterations --er-lr $er_lr --er-starts $er_starts \
   --er-token-loss-cap $er_token_loss_cap \
