@@ -261,10 +261,8 @@ TEST_F(SlvTrain, GradientClippingLogsTheNormChangesTheTrainingAndIsOnTheCard) {
   const double norm = free["grad_norm_max"].get<double>();
   ASSERT_GT(norm, 0.0);
   EXPECT_LE(free["grad_norm_median"].get<double>(), norm);
-  // A bound below every step's norm changes every step.
-  std::ostringstream bound;
-  bound << "--max-gradient-norm " << free["grad_norm_median"].get<double>() / 4;
-  ASSERT_EQ(run(joint("clipped", 1, bound.str())), 0) << err_;
+  // A bound far below any step's norm clips every step, so the epoch's later batches differ.
+  ASSERT_EQ(run(joint("clipped", 1, "--max-gradient-norm 1e-6")), 0) << err_;
   EXPECT_NE(log_lines(dir_ / "clipped/log.jsonl")[0]["joint"].get<double>(),
             free["joint"].get<double>());
   EXPECT_THAT(read(dir_ / "clipped/bundle/card.md"), HasSubstr("\n- each step's gradient clipped"));
