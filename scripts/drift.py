@@ -17,7 +17,7 @@ config.json; the units of the joint loss):
   closed loop of model and simulator has carried the arm from the demonstrated motion).
 
 A model whose first target is as good as another's but whose later steps drift further has a
-loop that compounds its errors (docs/training.md). Needs what report.py needs, whose readers it
+loop that compounds its errors (docs/tuning.md). Needs what report.py needs, whose readers it
 uses.
 """
 import argparse

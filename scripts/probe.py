@@ -18,7 +18,7 @@ others, and the held-out R^2 is printed as a Markdown table:
 R^2 near 1 means the position can be read linearly from it, near 0 or below that it cannot. The
 penalty is light, so fit on more episodes than the LSTM is wide (200 traces of a 100-wide LSTM
 fit on 150). Why it helps: a model whose LSTM holds the depth but whose move does not has lost it
-on the way to the joint head (docs/training.md). Needs what report.py needs, whose trace reader it
+on the way to the joint head (docs/tuning.md). Needs what report.py needs, whose trace reader it
 uses.
 """
 import argparse

@@ -22,7 +22,7 @@ Markdown table:
   nearer to the cube's row than to any other (for two rows: on its side of their midpoint).
 
 A model whose reach medians look right can still close at one place for every cube; the slope
-tells the two apart (docs/training.md). --failures lists the failed episodes that closed, with
+tells the two apart (docs/tuning.md). --failures lists the failed episodes that closed, with
 the cube's and the hand's place. Needs what report.py needs, whose readers it uses.
 """
 import argparse

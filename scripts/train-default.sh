@@ -36,7 +36,7 @@ train="build/model/slv-train --threads $threads --seed $seed"
 # episodes done with ER and 13 without (the first default: 14 and 7, both before the simulator's
 # gripper loop), but the regression read the paper's own "Lift the blue cube" as Stack, and the
 # paper's Lift sentences right in 21 of 40 layouts (the first default: 40), so it is not the
-# default (docs/training.md).
+# default (docs/tuning.md).
 lm_text=${LM_TEXT:-instructions}
 case "$lm_text" in
   instructions)
@@ -62,7 +62,7 @@ lm_width=128
 noise_words=${NOISE_WORDS:-0}
 # Batches of 2 give 20 updates per epoch of 40 demonstrations where 8 gave 5. After 3 epochs the
 # joint loss was 0.027 (batches of 8: 0.140, and 0.027 only after about 13 epochs; batches of 1:
-# 0.024), since short batches pad less (docs/training.md). At a constant rate the joint loss of
+# 0.024), since short batches pad less (docs/tuning.md). At a constant rate the joint loss of
 # the paper's teacher forcing fell only to 0.0016 by epoch 100; ten epochs at a tenth of the rate
 # halved it, so the recipe ends at a tenth.
 # The demonstrations: each of the dataset's 40 arrangements three times (the paper's 10 Lift, 10
@@ -81,7 +81,7 @@ demo_stack=60
 # stay off: a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120
 # held-out instructions right where the default reads 55, but did 19 of the 120 episodes without
 # ER and 8 with it (the default: 22 and 36), its joint loss at epoch 200 being 0.0024 against
-# 0.0007 (docs/training.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this
+# 0.0007 (docs/tuning.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this
 # recipe on another random draw did 16 and 15 (0.0016), so one run per lever is not conclusive.
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # Noise on the expert's arm targets while recording (slv-sim collect --target-noise, rad): the
@@ -117,15 +117,15 @@ joint_joint_noise=0.02
 # need not read the cube; 1 trains the closed loop the simulator runs.
 joint_joint_feedback=1
 # With feedback, every this-many-th step is fed the recorded joints again (0: never): errors
-# compound over 10 steps only, which fits tighter than the full loop (docs/training.md).
+# compound over 10 steps only, which fits tighter than the full loop (docs/tuning.md).
 joint_joint_feedback_reset=10
 # Each step's gradient scaled down to this norm when longer (slv-train joint --max-gradient-norm;
 # 0: off, as the paper). The base run's loss jump at epoch 204 was one step of norm 3.93 against
 # a median of 0.1, and from the epoch-200 checkpoint a bound of 0.5 kept the loss at 0.0017 where
-# it jumped to 0.0043 (docs/training.md); not yet measured over a whole run.
+# it jumped to 0.0043 (docs/tuning.md); not yet measured over a whole run.
 joint_max_gradient_norm=${JOINT_MAX_GRADIENT_NORM:-0}
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
-# says otherwise). On seed 1's episodes (5 per cell, docs/training.md) 0.2 read the task right in
+# says otherwise). On seed 1's episodes (5 per cell, docs/tuning.md) 0.2 read the task right in
 # 30 of 30 with the paper's wording ("Roll the red cube") and 15 of 30 held-out paraphrases; 0.05
 # read 25 and 17, 0.1 28 and 15. The card's table is seed 0's, so the choice is not fitted to it.
 er_iterations=10
@@ -136,7 +136,7 @@ er_lr=0.2
 # the paraphrases' model, but Table II's episodes of the first default succeeded less often with
 # them (7 of 120 with ER, against 14): the decoded instruction and the motion disagreed about the
 # SLV. At epoch 90 of the WordNet model's run they read 54-56 where the paper's read 54
-# (docs/training.md).
+# (docs/tuning.md).
 er_starts=zero
 er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}

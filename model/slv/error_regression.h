@@ -15,7 +15,7 @@
 // (ErOptions::starts, in a trained bundle each task's mean training SLV) and
 // keep the run that ends with the lowest L_ER: from zero alone, ten steps
 // settle in whichever task's basin is nearest, whatever the instruction
-// (docs/training.md).
+// (docs/tuning.md).
 #pragma once
 
 #include <vector>

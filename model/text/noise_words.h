@@ -4,7 +4,7 @@
 // Why: a language model trained on the training paraphrases alone gives a word it has never seen
 // ("cautiously", "brick", "Can you ...?") 5-10 nats per token, and how much depends on the SLV in
 // ways no training signal shaped. The regression's gradient then comes mostly from that word,
-// and where it happens to cost least decides the task (docs/training.md). Trained with made-up
+// and where it happens to cost least decides the task (docs/tuning.md). Trained with made-up
 // words in random places, the model learns that such a word says nothing about the SLV, so the
 // words it knows (the verb, the colours) lead. This is word dropout by substitution; the made-up
 // words are drawn from letters, not from any word list, so no held-out wording enters training.
