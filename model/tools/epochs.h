@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "tools/progress.h"
 
@@ -39,9 +40,16 @@ struct EpochHooks {
 };
 
 struct Outcome {
-  double seconds = 0;  // of all epochs, a resumed run's earlier ones included
-  Terms last;          // of the last epoch (in the log, when this call ran none)
+  std::vector<double> epoch_seconds;  // each epoch's wall time, a resumed run's earlier ones too
+  Terms last;                         // of the last epoch (in the log, when this call ran none)
 };
+
+// What a card says of the epochs' wall times. The median and the longest show an epoch that
+// includes time the run did not train (the process stopped, another job on the cores).
+struct EpochTimes {
+  double total = 0, median = 0, longest = 0;  // median: the upper middle one of an even count
+};
+EpochTimes epoch_times(std::vector<double> seconds);
 
 // The checkpoint side of the hooks, alike for Trainer and LmTrainer.
 template <typename T>

@@ -41,6 +41,7 @@ std::string join_values(const std::vector<float>& values) {
 std::string model_card(const JointArgs& a, const Common& common, const JointConfig& config,
                        const Normalisation& normalisation, const std::vector<DatasetSequence>& data,
                        const Outcome& outcome) {
+  const EpochTimes times = epoch_times(outcome.epoch_seconds);
   Index frames = 0;
   for (const DatasetSequence& s : data) frames += s.images.shape[0];
   std::ostringstream card;
@@ -80,9 +81,10 @@ std::string model_card(const JointArgs& a, const Common& common, const JointConf
        << config.weights.sensory << ", language " << config.weights.language
        << "\n- batches of similar length, jitter " << a.options.length_jitter << " frames\n- seed "
        << common.seed << ", threads " << common.threads
-       << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << outcome.seconds
+       << "\n- wall time of the epochs: " << std::fixed << std::setprecision(1) << times.total
+       << " s (median epoch " << times.median << " s, longest " << times.longest << " s)"
        << std::defaultfloat << std::setprecision(6)
-       << " s\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
+       << "\n- error regression defaults: " << a.er.iterations << " iterations, learning rate "
        << a.er.learning_rate << ", from "
        << (a.er_starts == "tasks" ? "zero and each task's mean training SLV, the lowest loss kept"
                                   : "zero");

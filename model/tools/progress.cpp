@@ -76,7 +76,7 @@ KeptLog keep_log_until(const std::string& log_path, int epochs) {
     if (!line.is_object() || !line.value("epoch", ordered_json()).is_number_integer()) continue;
     const int epoch = line["epoch"].get<int>();
     if (epoch > epochs) continue;
-    result.seconds += line.value("seconds", 0.0);
+    result.epoch_seconds.push_back(line.value("seconds", 0.0));
     kept.push_back(text);
     if (epoch < latest) continue;
     latest = epoch;

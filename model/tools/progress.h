@@ -36,7 +36,7 @@ class Progress {
 
 // What the kept lines of a log say: the seconds their epochs took, and the terms of the latest.
 struct KeptLog {
-  double seconds = 0;
+  std::vector<double> epoch_seconds;  // of each kept epoch, in the log's order
   Terms last;
 };
 

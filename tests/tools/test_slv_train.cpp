@@ -185,8 +185,17 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
 
   // Resumed at its last epoch it trains nothing and writes the bundle again, with new serving
-  // defaults and the card's last losses taken from the log.
+  // defaults and the card's last losses and epoch times taken from the log (given times here, as
+  // if the first epoch had been held up for 50 s).
+  std::vector<json> timed = log_lines(dir_ / "resumed/log.jsonl");
+  ASSERT_EQ(timed.size(), 2u);
+  timed[0]["seconds"] = 50.0;
+  timed[1]["seconds"] = 4.0;
+  std::ofstream(dir_ / "resumed/log.jsonl") << timed[0].dump() << '\n' << timed[1].dump() << '\n';
   ASSERT_EQ(run(joint("resumed", 2, "--resume --er-iterations 4 --er-lr 0.015")), 0) << err_;
+  EXPECT_THAT(
+      read(dir_ / "resumed/bundle/card.md"),
+      HasSubstr("- wall time of the epochs: 54.0 s (median epoch 50.0 s, longest 50.0 s)\n"));
   EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
               read(dir_ / "resumed/bundle/model.safetensors"));
   EXPECT_EQ(json::parse(read(dir_ / "resumed/bundle/config.json"))["er"]["iterations"], 4);
