@@ -13,8 +13,8 @@
 # EVAL_EPISODES (default 20 per cell) and EVAL_PORT (default 8190) set the evaluation; LM_TEXT
 # (instructions, the default, or wordnet) is the language model's pretraining text; DEMO_TEST_SHARE,
 # DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY and JOINT_MAX_GRADIENT_NORM set the five
-# levers below, for measuring a recipe through the pipeline before it becomes the default (the
-# card records them).
+# levers below (the first four off by default, the gradient bound on), for measuring a recipe
+# through the pipeline before it becomes the default (the card records them).
 # Needs the Release build (scripts/check.sh --fast, or cmake --build build).
 set -eu
 cd "$(dirname "$0")/.."
@@ -77,8 +77,8 @@ demo_roll=30
 demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
-# The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY, JOINT_MAX_GRADIENT_NORM)
-# stay off: a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120
+# The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY) stay off, and
+# JOINT_MAX_GRADIENT_NORM is on (below). Before the bound, a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120
 # held-out instructions right where the default reads 55, but did 19 of the 120 episodes without
 # ER and 8 with it (the default: 22 and 36), its joint loss at epoch 200 being 0.0024 against
 # 0.0007 (docs/tuning.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this
@@ -120,10 +120,11 @@ joint_joint_feedback=1
 # compound over 10 steps only, which fits tighter than the full loop (docs/tuning.md).
 joint_joint_feedback_reset=10
 # Each step's gradient scaled down to this norm when longer (slv-train joint --max-gradient-norm;
-# 0: off, as the paper). The base run's loss jump at epoch 204 was one step of norm 3.93 against
-# a median of 0.1, and from the epoch-200 checkpoint a bound of 0.5 kept the loss at 0.0017 where
-# it jumped to 0.0043 (docs/tuning.md); not yet measured over a whole run.
-joint_max_gradient_norm=${JOINT_MAX_GRADIENT_NORM:-0}
+# 0: off, as the paper). A loss jump of the unclipped recipe was one step of norm 3.93 against a
+# median of 0.1. Over a whole run on the same inputs the bound cut most steps of epochs 1-2 and a
+# few later ones, and the joint loss at epoch 200 was 0.00026 where two unclipped draws ended at
+# 0.0007 and 0.0016; Table II without ER 32 of 120 where they did 22 and 16 (docs/tuning.md).
+joint_max_gradient_norm=${JOINT_MAX_GRADIENT_NORM:-0.5}
 # The bundle's serving defaults for the error regression (slv-server uses them unless a request
 # says otherwise). On seed 1's episodes (5 per cell, docs/tuning.md) 0.2 read the task right in
 # 30 of 30 with the paper's wording ("Roll the red cube") and 15 of 30 held-out paraphrases; 0.05
