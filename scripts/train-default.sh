@@ -136,8 +136,9 @@ er_lr=0.2
 # read the task right in 82 of seed 1's 120 held-out instructions where the paper's read 52 on
 # the paraphrases' model, but Table II's episodes of the first default succeeded less often with
 # them (7 of 120 with ER, against 14): the decoded instruction and the motion disagreed about the
-# SLV. At epoch 90 of the WordNet model's run they read 54-56 where the paper's read 54
-# (docs/tuning.md).
+# SLV. At epoch 90 of the WordNet model's run they read 54-56 where the paper's read 54. On the
+# model with the gradient bound (seed 1's episodes) they read 80 where the paper's read 64, and
+# did 29 episodes with ER against 32 (docs/tuning.md).
 er_starts=zero
 er_token_loss_cap=0
 eval_episodes=${EVAL_EPISODES:-20}
