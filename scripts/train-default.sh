@@ -78,11 +78,13 @@ demo_stack=60
 # The share of each task's demonstrations at random test-range places instead of the training
 # positions (slv-sim collect --test-share); 0 keeps the paper's kind of dataset.
 # The levers (this, DEMO_TARGET_NOISE, NOISE_WORDS, MASK_OWN_CUBE_ONLY) stay off, and
-# JOINT_MAX_GRADIENT_NORM is on (below). Before the bound, a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of Table II's 120
-# held-out instructions right where the default reads 55, but did 19 of the 120 episodes without
-# ER and 8 with it (the default: 22 and 36), its joint loss at epoch 200 being 0.0024 against
-# 0.0007 (docs/tuning.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss 0.0020), but this
-# recipe on another random draw did 16 and 15 (0.0016), so one run per lever is not conclusive.
+# JOINT_MAX_GRADIENT_NORM is on (below). Measured before the bound, against the default of the
+# time (22 of Table II's 120 episodes without ER and 36 with it, joint loss 0.0007 at epoch 200):
+# a run with this, NOISE_WORDS and the masks (1/3, 0.3, 1) read 81 of the 120 held-out
+# instructions right where that default read 55, but did 19 episodes without ER and 8 with it,
+# its joint loss 0.0024 (docs/tuning.md). MASK_OWN_CUBE_ONLY=1 alone did 6 and 9 (joint loss
+# 0.0020), but the unclipped recipe on another random draw did 16 and 15 (0.0016), so one run
+# per lever is not conclusive.
 demo_test_share=${DEMO_TEST_SHARE:-0}
 # Noise on the expert's arm targets while recording (slv-sim collect --target-noise, rad): the
 # demonstrations then also show the way back to the plan from poses beside it. At 0.01 the arm

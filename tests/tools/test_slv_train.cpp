@@ -185,17 +185,8 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_EQ(log_lines(dir_ / "resumed/log.jsonl").size(), 2u);
 
   // Resumed at its last epoch it trains nothing and writes the bundle again, with new serving
-  // defaults and the card's last losses and epoch times taken from the log (given times here, as
-  // if the first epoch had been held up for 50 s).
-  std::vector<json> timed = log_lines(dir_ / "resumed/log.jsonl");
-  ASSERT_EQ(timed.size(), 2u);
-  timed[0]["seconds"] = 50.0;
-  timed[1]["seconds"] = 4.0;
-  std::ofstream(dir_ / "resumed/log.jsonl") << timed[0].dump() << '\n' << timed[1].dump() << '\n';
+  // defaults and the card's last losses taken from the log.
   ASSERT_EQ(run(joint("resumed", 2, "--resume --er-iterations 4 --er-lr 0.015")), 0) << err_;
-  EXPECT_THAT(
-      read(dir_ / "resumed/bundle/card.md"),
-      HasSubstr("- wall time of the epochs: 54.0 s (median epoch 50.0 s, longest 50.0 s)\n"));
   EXPECT_TRUE(read(dir_ / "straight/bundle/model.safetensors") ==
               read(dir_ / "resumed/bundle/model.safetensors"));
   EXPECT_EQ(json::parse(read(dir_ / "resumed/bundle/config.json"))["er"]["iterations"], 4);
@@ -228,6 +219,32 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
   EXPECT_THAT(read(dir_ / "resumed/bundle/card.md"),
               HasSubstr("from zero and each task's mean training SLV, the lowest loss kept, each "
                         "token's loss counted at most 6\n"));
+}
+
+// The card's wall time is the sum of the logged epochs' times, with their median and the longest
+// beside it, so that an epoch which includes time the run did not train shows. Given times stand
+// in for measured ones, as if the first epoch had been held up.
+TEST_F(SlvTrain, TheCardGivesTheEpochsWallTimeWithTheirMedianAndTheLongest) {
+  prepare();
+  ASSERT_EQ(run(joint("timed", 3)), 0) << err_;
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(dir_ / "timed/log.jsonl");
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+  }
+  ASSERT_EQ(lines.size(), 3u);
+  const std::array<double, 3> seconds = {50.0, 4.0, 5.0};
+  std::ofstream out(dir_ / "timed/log.jsonl");
+  for (size_t i = 0; i < lines.size(); ++i) {
+    nlohmann::ordered_json line = nlohmann::ordered_json::parse(lines[i]);
+    line["seconds"] = seconds[i];
+    out << line.dump() << '\n';
+  }
+  out.close();
+  ASSERT_EQ(run(joint("timed", 3, "--resume")), 0) << err_;
+  EXPECT_THAT(
+      read(dir_ / "timed/bundle/card.md"),
+      HasSubstr("- wall time of the epochs: 59.0 s (median epoch 5.0 s, longest 50.0 s)\n"));
 }
 
 TEST_F(SlvTrain, JointBoundsComeFromThePreparedDatasetOrElseFromTheCommandLine) {
@@ -263,6 +280,7 @@ TEST_F(SlvTrain, LanguageWeightIsTheGammaOfTheTrainingLossAndTravelsInTheBundle)
   EXPECT_THAT(read(dir_ / "joint/bundle/card.md"),
               HasSubstr("loss weights: joint 1, image and points 0.1, language 0.5\n"));
 }
+
 TEST_F(SlvTrain, GradientClippingLogsTheNormChangesTheTrainingAndIsOnTheCard) {
   prepare();
   ASSERT_EQ(run(joint("free", 1)), 0) << err_;
