@@ -227,18 +227,13 @@ TEST_F(SlvTrain, ResumedJointRunEndsWithTheSameCheckpointAsAStraightRun) {
 TEST_F(SlvTrain, TheCardGivesTheEpochsWallTimeWithTheirMedianAndTheLongest) {
   prepare();
   ASSERT_EQ(run(joint("timed", 3)), 0) << err_;
-  std::vector<std::string> lines;
-  {
-    std::ifstream in(dir_ / "timed/log.jsonl");
-    for (std::string line; std::getline(in, line);) lines.push_back(line);
-  }
-  ASSERT_EQ(lines.size(), 3u);
+  std::vector<json> log = log_lines(dir_ / "timed/log.jsonl");
+  ASSERT_EQ(log.size(), 3u);
   const std::array<double, 3> seconds = {50.0, 4.0, 5.0};
   std::ofstream out(dir_ / "timed/log.jsonl");
-  for (size_t i = 0; i < lines.size(); ++i) {
-    nlohmann::ordered_json line = nlohmann::ordered_json::parse(lines[i]);
-    line["seconds"] = seconds[i];
-    out << line.dump() << '\n';
+  for (size_t i = 0; i < log.size(); ++i) {
+    log[i]["seconds"] = seconds[i];
+    out << log[i].dump() << '\n';
   }
   out.close();
   ASSERT_EQ(run(joint("timed", 3, "--resume")), 0) << err_;
