@@ -207,6 +207,9 @@ EpisodeOutcome outcome_of(const json& file) {
     o.seconds = file.at("seconds").get<double>();
     const json& version = file.at("model_version");
     o.model_version = version.is_string() ? version.get<std::string>() : "";
+    const json& instruction = file.at("instruction");
+    o.task_read_right = instruction.at("task_right").get<bool>();
+    o.read_right = o.task_read_right && instruction.at("colours_right").get<bool>();
     if (file.contains("reach")) {
       const json& reach = file["reach"];
       const std::string cube = episode.at("cube").get<std::string>();

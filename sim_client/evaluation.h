@@ -119,6 +119,9 @@ struct EpisodeOutcome {
   // named cube's centre (m), and its horizontal distance from it when the policy first told the
   // gripper to close (none if it never did).
   std::optional<double> closest_m, close_miss_m;
+  // Whether the decoded instruction names the episode's task, and its task and colours
+  // (instruction.task_right and colours_right); false when nothing was decoded.
+  bool task_read_right = false, read_right = false;
 };
 
 // The fields an evaluation adds to result_json(): condition, case, er_iterations_requested,
@@ -141,13 +144,16 @@ struct RunInfo {
 };
 
 // summary.json: {"cells": [{task, case, condition, successes, episodes, failure_causes}], the
-// failure causes per task and condition, "model_versions", "server", "wall_seconds", ...}.
+// failure causes per task and condition, "reading" (per task and case with ER: episodes,
+// task_right, task_and_colours_right, successes_read_right, successes_read_wrong),
+// "model_versions", "server", "wall_seconds", ...}.
 nlohmann::json summary_json(const std::vector<EpisodeOutcome>& outcomes, const RunInfo& info);
 
 // table.md: the counts as in Table II (rows Lift, Roll, Stack; columns case 1 and 2, each without
 // and with ER, and spec without and with ER when there are such episodes), cells "k/N (p %)" or
 // "–" without episodes; then the paper's own figures; then the failure causes per task and
-// condition.
+// condition; then how near the hand came to the named cube; then, for the episodes with ER, how
+// the regression read the instruction by task and case, and how many succeeded either way.
 std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes);
 
 // ---- The run ---------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -103,6 +104,31 @@ std::string count_cell(const Cell* c) {
   return buffer;
 }
 
+// How the regression read the instructions of the episodes with ER of one task (every task when
+// none) in one case ("all": every case), and how the episodes ended either way.
+struct Reading {
+  int episodes = 0, task_right = 0, both_right = 0;
+  int done_read_right = 0, done_read_wrong = 0;  // read right: the task and the colours
+};
+
+Reading reading_of(const std::vector<EpisodeOutcome>& outcomes, std::optional<Task> task,
+                   const std::string& c) {
+  Reading r;
+  for (const EpisodeOutcome& o : outcomes) {
+    if (o.condition != "er" || (task && o.task != *task) || (c != "all" && o.case_name != c))
+      continue;
+    ++r.episodes;
+    r.task_right += o.task_read_right;
+    r.both_right += o.read_right;
+    (o.read_right ? r.done_read_right : r.done_read_wrong) += o.success;
+  }
+  return r;
+}
+
+std::string fraction(int k, int n) {
+  return std::to_string(k) + "/" + std::to_string(n);
+}
+
 std::string centimetres(double metres) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.1f cm", 100 * metres);
@@ -140,6 +166,20 @@ json summary_json(const std::vector<EpisodeOutcome>& outcomes, const RunInfo& in
                          {"failure_causes", f.causes}});
     }
   }
+  json reading = json::array();
+  for (Task task : kTasks) {
+    for (const char* c : kCases) {
+      const Reading r = reading_of(outcomes, task, c);
+      if (r.episodes == 0) continue;
+      reading.push_back({{"task", task_name(task)},
+                         {"case", c},
+                         {"episodes", r.episodes},
+                         {"task_right", r.task_right},
+                         {"task_and_colours_right", r.both_right},
+                         {"successes_read_right", r.done_read_right},
+                         {"successes_read_wrong", r.done_read_wrong}});
+    }
+  }
   std::set<std::string> versions;
   int successes = 0;
   double episode_seconds = 0;
@@ -150,6 +190,7 @@ json summary_json(const std::vector<EpisodeOutcome>& outcomes, const RunInfo& in
   }
   return {{"cells", cell_list},
           {"failure_causes", by_task},
+          {"reading", reading},
           {"episodes", outcomes.size()},
           {"successes", successes},
           {"model_versions", versions},
@@ -228,6 +269,25 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
       md << misses.size() << " | " << within << " | "
          << (misses.empty() ? "–" : centimetres(median(misses))) << " |\n";
     }
+  }
+  // Read right or not, with ER: whether a case is limited by the reading or by the motion.
+  const auto reading_row = [&](const std::string& task, const std::string& c, const Reading& r) {
+    md << "| " << task << " | " << c << " | " << fraction(r.task_right, r.episodes) << " | "
+       << fraction(r.both_right, r.episodes) << " | " << fraction(r.done_read_right, r.both_right)
+       << " | " << fraction(r.done_read_wrong, r.episodes - r.both_right) << " |\n";
+  };
+  if (const Reading all = reading_of(outcomes, std::nullopt, "all"); all.episodes > 0) {
+    md << "\n## The regression's reading\n\nWith ER: whether the decoded instruction names the "
+          "episode's task, and its task and colours (read right), and the successes of the "
+          "episodes read right and of the others.\n\n| Task | Case | Task right | Task and "
+          "colours right | Done when read right | Done otherwise |\n|---|---|---|---|---|---|\n";
+    for (Task task : kTasks) {
+      for (const std::string& c : cases) {
+        const Reading r = reading_of(outcomes, task, c);
+        if (r.episodes > 0) reading_row(capitalised(task_name(task)), case_title(c), r);
+      }
+    }
+    reading_row("All", "all", all);
   }
   // A resumed run may keep results that another model gave: the table says so.
   std::set<std::string> versions;

@@ -194,6 +194,8 @@ TEST(Evaluation, FieldsOfAResultReadBackAsItsOutcome) {
   EXPECT_EQ(o.cause, "wrong_task");
   EXPECT_EQ(o.model_version, "abc");
   EXPECT_DOUBLE_EQ(o.seconds, 1.5);
+  EXPECT_FALSE(o.task_read_right);
+  EXPECT_FALSE(o.read_right);
   EXPECT_FALSE(o.close_miss_m) << "never told to close";
   EXPECT_FALSE(o.closest_m) << "no step";
   r.reach.closest_m[size_t(CubeColour::Blue)] = 0.02;
@@ -206,6 +208,17 @@ TEST(Evaluation, FieldsOfAResultReadBackAsItsOutcome) {
   closed.erase("reach");  // a file written before results had it
   EXPECT_FALSE(outcome_of(closed).close_miss_m);
   EXPECT_FALSE(outcome_of(closed).closest_m);
+
+  r.policy_report["regression"]["decoded_instruction"] = "Lift the blue cube";
+  json read = result_json(r);
+  read.update(evaluation_fields(r, {"er", -1}, 1.5));
+  EXPECT_TRUE(outcome_of(read).task_read_right);
+  EXPECT_TRUE(outcome_of(read).read_right);
+  r.policy_report["regression"]["decoded_instruction"] = "Lift the red cube";
+  json wrong_colour = result_json(r);
+  wrong_colour.update(evaluation_fields(r, {"er", -1}, 1.5));
+  EXPECT_TRUE(outcome_of(wrong_colour).task_read_right);
+  EXPECT_FALSE(outcome_of(wrong_colour).read_right);
 
   json error = result_json(r);
   error.update(evaluation_fields(r, {"no-er", 0}, 0.1, "/v1/sessions: 400 invalid_field: x"));
@@ -229,7 +242,9 @@ std::vector<EpisodeOutcome> fixed_outcomes() {
                      2.0,
                      "v1",
                      {},
-                     {}});
+                     {},
+                     false,
+                     false});
   };
   add(Task::Lift, "case1", "no-er", 1, 4, "not_grasped");
   add(Task::Lift, "case1", "er", 3, 4, "not_raised");
@@ -266,7 +281,8 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
   EXPECT_NE(md.find("\nModel version: `v1`\n"), std::string::npos) << md;
 
   std::vector<EpisodeOutcome> with_spec = fixed_outcomes();
-  with_spec.push_back({"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1", {}, {}});
+  with_spec.push_back(
+      {"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1", {}, {}, false, false});
   const std::string spec_md = table_markdown(with_spec);
   EXPECT_NE(spec_md.find("| Case 2 with ER | Spec without ER | Spec with ER |"), std::string::npos);
   EXPECT_NE(spec_md.find("| Roll | – | 2/3 (67 %) | – | – | – | 1/1 (100 %) |"), std::string::npos)
@@ -305,6 +321,53 @@ TEST(EvaluationReport, TableSaysHowNearTheNamedCubeTheHandCame) {
   EXPECT_NE(md.find("| Lift | with ER | 8 | – | 0 | 0 | – |\n"), std::string::npos) << md;
   EXPECT_NE(md.find("| Roll | with ER | 3 | 5.0 cm | – | – | – |\n"), std::string::npos) << md;
   EXPECT_EQ(md.find("| Roll | without ER |"), std::string::npos) << md;
+}
+
+// The fixed outcomes with ER read so: Lift case 1's first two right (both done), its fourth with
+// the right task and wrong colours; Roll case 1's third right (failed); the rest wrong.
+std::vector<EpisodeOutcome> read_outcomes() {
+  std::vector<EpisodeOutcome> outcomes = fixed_outcomes();
+  for (EpisodeOutcome& o : outcomes) {
+    if (o.condition != "er") {
+      o.task_read_right = o.read_right = true;  // not counted: without ER nothing is read
+      continue;
+    }
+    const char last = o.id.back();
+    if (o.task == Task::Lift && o.case_name == "case1") {
+      o.read_right = last == '0' || last == '1';
+      o.task_read_right = o.read_right || last == '3';
+    }
+    if (o.task == Task::Roll && last == '2') o.task_read_right = o.read_right = true;
+  }
+  return outcomes;
+}
+
+TEST(EvaluationReport, TableSaysHowTheRegressionReadTheInstructions) {
+  const std::string md = table_markdown(read_outcomes());
+  EXPECT_NE(md.find("| Task | Case | Task right | Task and colours right | Done when read right "
+                    "| Done otherwise |\n|---|---|---|---|---|---|\n"
+                    "| Lift | Case 1 | 3/4 | 2/4 | 2/2 | 1/2 |\n"
+                    "| Lift | Case 2 | 0/4 | 0/4 | 0/0 | 4/4 |\n"
+                    "| Roll | Case 1 | 1/3 | 1/3 | 0/1 | 2/2 |\n"
+                    "| Stack | Case 2 | 0/2 | 0/2 | 0/0 | 1/2 |\n"
+                    "| All | all | 4/13 | 3/13 | 2/3 | 8/10 |\n"),
+            std::string::npos)
+      << md;
+  std::vector<EpisodeOutcome> without_er;
+  for (const EpisodeOutcome& o : read_outcomes())
+    if (o.condition == "no-er") without_er.push_back(o);
+  EXPECT_EQ(table_markdown(without_er).find("The regression's reading"), std::string::npos);
+
+  const json s = summary_json(read_outcomes(), {"http://x:1", 12.5, 4, false});
+  ASSERT_EQ(s["reading"].size(), 4u);
+  EXPECT_EQ(s["reading"][0], (json{{"task", "lift"},
+                                   {"case", "case1"},
+                                   {"episodes", 4},
+                                   {"task_right", 3},
+                                   {"task_and_colours_right", 2},
+                                   {"successes_read_right", 2},
+                                   {"successes_read_wrong", 1}}));
+  EXPECT_EQ(s["reading"][3]["task"], "stack");
 }
 
 TEST(EvaluationReport, SummaryCells) {
