@@ -240,6 +240,16 @@ fi
 # Run even when done: resumed at its last epoch it trains nothing and only writes the bundle again,
 # so a change of the serving defaults (er_*) takes effect without training.
 stage "joint training ($work/joint, $joint_epochs epochs)"
+# The commit of each run that has epochs left, with its start, for the card: a resumed training
+# may span several (`--dirty` marks a tree with changes; the log's wall_clock dates the epochs).
+commit() { git describe --always --dirty --abbrev=12 2>/dev/null || echo unknown; }
+last_epoch=0
+if [ -s "$work/joint/log.jsonl" ]; then
+  last_epoch=$(tail -n 1 "$work/joint/log.jsonl" | jq .epoch)
+fi
+if [ "$last_epoch" -lt "$joint_epochs" ]; then
+  echo "\`$(commit)\` from $(date -u +%Y-%m-%dT%H:%MZ)" >> "$work/joint-runs"
+fi
 # shellcheck disable=SC2046
 $train joint --data "$work/prepared" --tokenizer "$work/tokenizer.json" \
   --rwkv "$work/lm/rwkv.safetensors" --batch $joint_batch --lr $joint_lr \
@@ -288,7 +298,10 @@ cp -r "$work/joint/bundle" models/default.new
   echo
   echo "## Pipeline"
   echo
-  echo "- \`scripts/train-default.sh ${1:-}\` at commit \`$(git rev-parse HEAD 2>/dev/null || echo unknown)\`"
+  echo "- written by \`scripts/train-default.sh ${1:-}\` at commit \`$(commit)\`"
+  if [ -f "$work/joint-runs" ]; then
+    echo "- joint training run at $(paste -sd, "$work/joint-runs" | sed 's/,/, /g')"
+  fi
   echo "- demonstrations: content sha256 \`$(jq -r .content_sha256 "$work/demonstrations/manifest.json")\`, test-range share $demo_test_share"
   if [ "$demo_target_noise" != 0 ]; then
     echo "- the expert's arm targets recorded with noise of $demo_target_noise rad (collect --target-noise)"

@@ -154,6 +154,17 @@ std::string failure_cause(const EpisodeResult& result, bool er,
   return physics_cause(result.reason);
 }
 
+namespace {
+
+// Whether the SLV was regressed: as the server reports its iterations, else as requested (-1:
+// the model's default, which takes steps).
+bool regressed(const json& reported_iterations, int requested_iterations) {
+  return reported_iterations.is_number() ? reported_iterations.get<double>() > 0
+                                         : requested_iterations != 0;
+}
+
+}  // namespace
+
 json evaluation_fields(const EpisodeResult& r, const Condition& condition, double seconds,
                        const std::string& error) {
   const json report = r.policy_report.is_object() ? r.policy_report : json::object();
@@ -162,10 +173,7 @@ json evaluation_fields(const EpisodeResult& r, const Condition& condition, doubl
   std::optional<InstructionCheck> check;
   if (regression.contains("decoded_instruction") && regression["decoded_instruction"].is_string())
     check = check_instruction(r.spec.goal, regression["decoded_instruction"]);
-  // Whether the SLV was regressed: as the server reports it, else as requested.
-  const bool regressed = er.contains("iterations") && er["iterations"].is_number()
-                             ? er["iterations"].get<double>() > 0
-                             : condition.er_iterations != 0;
+  const bool er_ran = regressed(er.value("iterations", json()), condition.er_iterations);
 
   json f;
   f["condition"] = condition.name;
@@ -187,7 +195,7 @@ json evaluation_fields(const EpisodeResult& r, const Condition& condition, doubl
   f["timings_ms"] = regression.value("timings_ms", json());
   f["seconds"] = seconds;
   f["model_version"] = regression.value("model_version", json());
-  const std::string cause = !error.empty() ? "error" : failure_cause(r, regressed, check);
+  const std::string cause = !error.empty() ? "error" : failure_cause(r, er_ran, check);
   f["cause"] = cause.empty() ? json(nullptr) : json(cause);
   f["physics_cause"] = r.success || !error.empty() ? json(nullptr) : json(physics_cause(r.reason));
   if (!error.empty()) f["error"] = error;
@@ -207,6 +215,10 @@ EpisodeOutcome outcome_of(const json& file) {
     o.seconds = file.at("seconds").get<double>();
     const json& version = file.at("model_version");
     o.model_version = version.is_string() ? version.get<std::string>() : "";
+    const json& requested = file.at("er_iterations_requested");
+    o.regressed =
+        o.cause != "error" &&
+        regressed(file.at("er_iterations"), requested.is_number() ? requested.get<int>() : -1);
     const json& instruction = file.at("instruction");
     o.task_read_right = instruction.at("task_right").get<bool>();
     o.read_right = o.task_read_right && instruction.at("colours_right").get<bool>();

@@ -14,9 +14,10 @@
 //   spec.json                      the episodes, as a spec file (episode_spec.h)
 //   episodes/<condition>/<id>.json  result_json() plus the fields of evaluation_fields()
 //   summary.json                   per cell (task, case, condition) successes and episodes, and
-//                                  failure causes; model versions, server, wall time
+//                                  failure causes; the regression's reading; model versions,
+//                                  server, wall time
 //   table.md                       the counts as in Table II, the paper's figures, the causes,
-//                                  and how near the hand came to the named cube
+//                                  how near the hand came to the named cube, and the reading
 //
 // Failure causes, stable codes (an episode that succeeded has none):
 //   error              a request failed (the server's answer is in the result's "error")
@@ -119,9 +120,10 @@ struct EpisodeOutcome {
   // named cube's centre (m), and its horizontal distance from it when the policy first told the
   // gripper to close (none if it never did).
   std::optional<double> closest_m, close_miss_m;
-  // Whether the decoded instruction names the episode's task, and its task and colours
-  // (instruction.task_right and colours_right); false when nothing was decoded.
-  bool task_read_right = false, read_right = false;
+  // Whether the regression took a step (and no request failed), and whether the decoded
+  // instruction names the episode's task, and its task and colours (instruction.task_right and
+  // colours_right; false when nothing was decoded).
+  bool regressed = false, task_read_right = false, read_right = false;
 };
 
 // The fields an evaluation adds to result_json(): condition, case, er_iterations_requested,
@@ -152,8 +154,9 @@ nlohmann::json summary_json(const std::vector<EpisodeOutcome>& outcomes, const R
 // table.md: the counts as in Table II (rows Lift, Roll, Stack; columns case 1 and 2, each without
 // and with ER, and spec without and with ER when there are such episodes), cells "k/N (p %)" or
 // "–" without episodes; then the paper's own figures; then the failure causes per task and
-// condition; then how near the hand came to the named cube; then, for the episodes with ER, how
-// the regression read the instruction by task and case, and how many succeeded either way.
+// condition; then how near the hand came to the named cube; then, for the episodes whose
+// regression took a step (EpisodeOutcome::regressed), how it read the instruction by task and
+// case, and how many succeeded either way.
 std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes);
 
 // ---- The run ---------------------------------------------------------------------------------

@@ -104,8 +104,10 @@ std::string count_cell(const Cell* c) {
   return buffer;
 }
 
-// How the regression read the instructions of the episodes with ER of one task (every task when
-// none) in one case ("all": every case), and how the episodes ended either way.
+// How the regression read the instructions of one task's episodes (every task's when none) in
+// one case ("all": every case), and how the episodes ended either way. Only episodes whose
+// regression took a step count: with none the decoded instruction is the zero SLV's, and an
+// episode whose request failed may have none.
 struct Reading {
   int episodes = 0, task_right = 0, both_right = 0;
   int done_read_right = 0, done_read_wrong = 0;  // read right: the task and the colours
@@ -115,8 +117,7 @@ Reading reading_of(const std::vector<EpisodeOutcome>& outcomes, std::optional<Ta
                    const std::string& c) {
   Reading r;
   for (const EpisodeOutcome& o : outcomes) {
-    if (o.condition != "er" || (task && o.task != *task) || (c != "all" && o.case_name != c))
-      continue;
+    if (!o.regressed || (task && o.task != *task) || (c != "all" && o.case_name != c)) continue;
     ++r.episodes;
     r.task_right += o.task_read_right;
     r.both_right += o.read_right;
@@ -277,9 +278,10 @@ std::string table_markdown(const std::vector<EpisodeOutcome>& outcomes) {
        << " | " << fraction(r.done_read_wrong, r.episodes - r.both_right) << " |\n";
   };
   if (const Reading all = reading_of(outcomes, std::nullopt, "all"); all.episodes > 0) {
-    md << "\n## The regression's reading\n\nWith ER: whether the decoded instruction names the "
-          "episode's task, and its task and colours (read right), and the successes of the "
-          "episodes read right and of the others.\n\n| Task | Case | Task right | Task and "
+    md << "\n## The regression's reading\n\nWith ER (the episodes whose regression took a step and "
+          "whose requests all succeeded): whether the decoded instruction names the episode's "
+          "task, and its task and colours (read right), and the successes of the episodes read "
+          "right and of the others.\n\n| Task | Case | Task right | Task and "
           "colours right | Done when read right | Done otherwise |\n|---|---|---|---|---|---|\n";
     for (Task task : kTasks) {
       for (const std::string& c : cases) {

@@ -194,6 +194,7 @@ TEST(Evaluation, FieldsOfAResultReadBackAsItsOutcome) {
   EXPECT_EQ(o.cause, "wrong_task");
   EXPECT_EQ(o.model_version, "abc");
   EXPECT_DOUBLE_EQ(o.seconds, 1.5);
+  EXPECT_TRUE(o.regressed) << "the server took 2 steps";
   EXPECT_FALSE(o.task_read_right);
   EXPECT_FALSE(o.read_right);
   EXPECT_FALSE(o.close_miss_m) << "never told to close";
@@ -219,11 +220,21 @@ TEST(Evaluation, FieldsOfAResultReadBackAsItsOutcome) {
   wrong_colour.update(evaluation_fields(r, {"er", -1}, 1.5));
   EXPECT_TRUE(outcome_of(wrong_colour).task_read_right);
   EXPECT_FALSE(outcome_of(wrong_colour).read_right);
+  r.policy_report["regression"]["er"]["iterations"] = 0;  // as with --er-iterations 0
+  json no_step = result_json(r);
+  no_step.update(evaluation_fields(r, {"er", 0}, 1.5));
+  EXPECT_FALSE(outcome_of(no_step).regressed);
+  r.policy_report["regression"].erase("er");  // the server said nothing: as requested
+  json unreported = result_json(r);
+  unreported.update(evaluation_fields(r, {"er", -1}, 1.5));
+  EXPECT_TRUE(outcome_of(unreported).regressed);
 
   json error = result_json(r);
   error.update(evaluation_fields(r, {"no-er", 0}, 0.1, "/v1/sessions: 400 invalid_field: x"));
   EXPECT_EQ(error["cause"], "error");
   EXPECT_EQ(error["error"], "/v1/sessions: 400 invalid_field: x");
+  error["condition"] = "er";
+  EXPECT_FALSE(outcome_of(error).regressed) << "a failed request";
   EXPECT_THROW(outcome_of(result_json(r)), std::invalid_argument);
 }
 
@@ -233,18 +244,20 @@ std::vector<EpisodeOutcome> fixed_outcomes() {
   const auto add = [&](Task task, const char* c, const char* condition, int successes, int episodes,
                        const char* cause) {
     for (int i = 0; i < episodes; ++i)
-      out.push_back({std::string(task_name(task)) + "-" + c + "-" + std::to_string(i),
-                     task,
-                     c,
-                     condition,
-                     i < successes,
-                     i < successes ? "" : cause,
-                     2.0,
-                     "v1",
-                     {},
-                     {},
-                     false,
-                     false});
+      out.push_back(
+          {std::string(task_name(task)) + "-" + c + "-" + std::to_string(i),
+           task,
+           c,
+           condition,
+           i < successes,
+           i < successes ? "" : cause,
+           2.0,
+           "v1",
+           {},
+           {},
+           std::string(condition) == "er" && (i < successes || std::string(cause) != "error"),
+           false,
+           false});
   };
   add(Task::Lift, "case1", "no-er", 1, 4, "not_grasped");
   add(Task::Lift, "case1", "er", 3, 4, "not_raised");
@@ -282,7 +295,7 @@ TEST(EvaluationReport, TableCountsInTheRightCells) {
 
   std::vector<EpisodeOutcome> with_spec = fixed_outcomes();
   with_spec.push_back(
-      {"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1", {}, {}, false, false});
+      {"mine", Task::Roll, "spec", "er", true, "", 1.0, "v1", {}, {}, true, false, false});
   const std::string spec_md = table_markdown(with_spec);
   EXPECT_NE(spec_md.find("| Case 2 with ER | Spec without ER | Spec with ER |"), std::string::npos);
   EXPECT_NE(spec_md.find("| Roll | – | 2/3 (67 %) | – | – | – | 1/1 (100 %) |"), std::string::npos)
@@ -324,15 +337,18 @@ TEST(EvaluationReport, TableSaysHowNearTheNamedCubeTheHandCame) {
 }
 
 // The fixed outcomes with ER read so: Lift case 1's first two right (both done), its fourth with
-// the right task and wrong colours; Roll case 1's third right (failed); the rest wrong.
+// the right task and wrong colours; Roll case 1's third right (failed); the rest wrong. Not
+// counted, though read right: those without ER, Lift case 2's fourth (no step taken) and Stack's
+// failure (an error).
 std::vector<EpisodeOutcome> read_outcomes() {
   std::vector<EpisodeOutcome> outcomes = fixed_outcomes();
   for (EpisodeOutcome& o : outcomes) {
-    if (o.condition != "er") {
-      o.task_read_right = o.read_right = true;  // not counted: without ER nothing is read
+    const char last = o.id.back();
+    if (o.id == "lift-case2-3") o.regressed = false;
+    if (!o.regressed) {
+      o.task_read_right = o.read_right = true;
       continue;
     }
-    const char last = o.id.back();
     if (o.task == Task::Lift && o.case_name == "case1") {
       o.read_right = last == '0' || last == '1';
       o.task_read_right = o.read_right || last == '3';
@@ -347,10 +363,10 @@ TEST(EvaluationReport, TableSaysHowTheRegressionReadTheInstructions) {
   EXPECT_NE(md.find("| Task | Case | Task right | Task and colours right | Done when read right "
                     "| Done otherwise |\n|---|---|---|---|---|---|\n"
                     "| Lift | Case 1 | 3/4 | 2/4 | 2/2 | 1/2 |\n"
-                    "| Lift | Case 2 | 0/4 | 0/4 | 0/0 | 4/4 |\n"
+                    "| Lift | Case 2 | 0/3 | 0/3 | 0/0 | 3/3 |\n"
                     "| Roll | Case 1 | 1/3 | 1/3 | 0/1 | 2/2 |\n"
-                    "| Stack | Case 2 | 0/2 | 0/2 | 0/0 | 1/2 |\n"
-                    "| All | all | 4/13 | 3/13 | 2/3 | 8/10 |\n"),
+                    "| Stack | Case 2 | 0/1 | 0/1 | 0/0 | 1/1 |\n"
+                    "| All | all | 4/11 | 3/11 | 2/3 | 7/8 |\n"),
             std::string::npos)
       << md;
   std::vector<EpisodeOutcome> without_er;
