@@ -298,7 +298,7 @@ cp -r "$work/joint/bundle" models/default.new
   echo
   echo "## Pipeline"
   echo
-  echo "- written by \`scripts/train-default.sh ${1:-}\` at commit \`$(commit)\`"
+  echo "- written by \`scripts/train-default.sh${1:+ $1}\` at commit \`$(commit)\`"
   if [ -f "$work/joint-runs" ]; then
     echo "- joint training run at $(paste -sd, "$work/joint-runs" | sed 's/,/, /g')"
   fi
