@@ -158,7 +158,7 @@ namespace {
 
 // Whether the SLV was regressed: as the server reports its iterations, else as requested (-1:
 // the model's default, which takes steps).
-bool regressed(const json& reported_iterations, int requested_iterations) {
+bool regressed(const json& reported_iterations, double requested_iterations) {
   return reported_iterations.is_number() ? reported_iterations.get<double>() > 0
                                          : requested_iterations != 0;
 }
@@ -218,7 +218,7 @@ EpisodeOutcome outcome_of(const json& file) {
     const json& requested = file.at("er_iterations_requested");
     o.regressed =
         o.cause != "error" &&
-        regressed(file.at("er_iterations"), requested.is_number() ? requested.get<int>() : -1);
+        regressed(file.at("er_iterations"), requested.is_number() ? requested.get<double>() : -1);
     const json& instruction = file.at("instruction");
     o.task_read_right = instruction.at("task_right").get<bool>();
     o.read_right = o.task_read_right && instruction.at("colours_right").get<bool>();
