@@ -243,11 +243,13 @@ stage "joint training ($work/joint, $joint_epochs epochs)"
 # The commit of each run that has epochs left, with its start, for the card: a resumed training
 # may span several (`--dirty` marks a tree with changes; the log's wall_clock dates the epochs).
 commit() { git describe --always --dirty --abbrev=12 2>/dev/null || echo unknown; }
+# The log can run ahead of the checkpoint (a stop between the two writes, and the resumed run
+# trains those epochs again), but the bundle is written only when the last epoch is done.
 last_epoch=0
 if [ -s "$work/joint/log.jsonl" ]; then
   last_epoch=$(tail -n 1 "$work/joint/log.jsonl" | jq .epoch)
 fi
-if [ "$last_epoch" -lt "$joint_epochs" ]; then
+if [ ! -f "$work/joint/bundle/model.safetensors" ] || [ "$last_epoch" -lt "$joint_epochs" ]; then
   echo "\`$(commit)\` from $(date -u +%Y-%m-%dT%H:%MZ)" >> "$work/joint-runs"
 fi
 # shellcheck disable=SC2046
